@@ -1,0 +1,1 @@
+ivory_module(model Eigen3::Eigen)

@@ -1,0 +1,5 @@
+ivory_module(render ivory_data ivory_model embree TBB::tbb glog::glog)
+if(EXISTS ${CMAKE_CURRENT_SOURCE_DIR}/render_main.cc)
+  add_executable(ivory_render render_main.cc)
+  target_link_libraries(ivory_render PRIVATE ivory_render gflags glog::glog)
+endif()

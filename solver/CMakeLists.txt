@@ -1,0 +1,1 @@
+# solver/: the Ceres problem, Adam and ivory_solve (issue 5).
