@@ -1,0 +1,49 @@
+// The renderer: one Embree scene of a capture, and the image and beauty passes of the
+// volumetric path tracer (ARCHITECTURE.md §3–§4).
+#ifndef IVORY_RENDER_RENDERER_H_
+#define IVORY_RENDER_RENDERER_H_
+
+#include <cstdint>
+#include <functional>
+#include <memory>
+#include <string>
+
+#include "data/image.h"
+#include "data/scene.h"
+
+namespace ivory {
+
+struct RenderOptions {
+  int spp = 0;            // samples per pixel; 0: the scene's render.spp
+  int max_depth = -1;     // scattering vertices; -1: the scene's render.max_depth
+  uint64_t seed = 0;      // 0: the scene's render.seed
+  int threads = 0;        // 0: every core
+  bool beauty = false;    // GGX rough-dielectric highlights in place of the delta reflection
+  double beauty_roughness = 0.12;  // GGX alpha of the beauty lobe
+  int roulette_depth = 5;  // Russian roulette from this many scattering vertices on
+  // Called from the rendering threads, serialised, after each finished tile.
+  std::function<void(int tiles_done, int tiles_total)> progress;
+};
+
+struct RenderStats {
+  double seconds = 0;
+  uint64_t paths = 0;  // camera paths traced
+  uint64_t rays = 0;   // Embree queries (intersections and occlusion segments)
+};
+
+class Renderer {
+ public:
+  // Builds the Embree scene of every mesh of `scene`. The scene must outlive the renderer.
+  // Returns nullptr and sets *error when the scene cannot be rendered (no cameras, ...).
+  static std::unique_ptr<Renderer> Create(const Scene& scene, std::string* error);
+  virtual ~Renderer() = default;
+
+  // Renders the view of cameras[camera_index] lit by lights[light_index] alone: linear RGB,
+  // the camera's resolution, box-filtered pixel means. Bit-identical for any thread count.
+  virtual Image Render(int camera_index, int light_index, const RenderOptions& options,
+                       RenderStats* stats = nullptr) const = 0;
+};
+
+}  // namespace ivory
+
+#endif  // IVORY_RENDER_RENDERER_H_
