@@ -60,7 +60,11 @@ struct Gums {
   std::string name;
   std::string mesh_file;
   Medium medium;
-  Surface surface{1.33};
+  Surface surface = [] {
+    Surface s;
+    s.eta = 1.33;
+    return s;
+  }();
   TriangleMesh mesh;
 };
 

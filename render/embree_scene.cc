@@ -1,0 +1,206 @@
+#include "render/embree_scene.h"
+
+#include <glog/logging.h>
+
+#include <cmath>
+#include <limits>
+
+#include "render/triangle_geometry.h"
+
+namespace ivory {
+namespace {
+
+void EmbreeErrorHandler(void*, RTCError code, const char* message) {
+  LOG(FATAL) << "Embree error " << static_cast<int>(code) << ": " << (message ? message : "");
+}
+
+struct PointQueryState {
+  const std::vector<Eigen::Vector3d>* positions;
+  const TriangleMesh* mesh;
+  unsigned geometry;
+  Eigen::Vector3d p;
+  DentinClosestPoint* result;
+  bool found = false;
+};
+
+bool DentinPointQueryCallback(RTCPointQueryFunctionArguments* args) {
+  auto* state = static_cast<PointQueryState*>(args->userPtr);
+  if (args->geomID != state->geometry) return false;
+  const Eigen::Vector3i& tri = state->mesh->triangles[args->primID];
+  const auto& pos = *state->positions;
+  const ClosestPointResult r = ClosestPointOnTriangle(state->p, pos[tri[0]], pos[tri[1]], pos[tri[2]]);
+  if (r.distance >= args->query->radius) return false;
+  args->query->radius = static_cast<float>(r.distance);
+  DentinClosestPoint* out = state->result;
+  out->distance = r.distance;
+  out->point = r.point;
+  out->triangle = static_cast<int>(args->primID);
+  out->b[0] = r.b0;
+  out->b[1] = r.b1;
+  out->b[2] = r.b2;
+  state->found = true;
+  return true;
+}
+
+}  // namespace
+
+EmbreeScene::EmbreeScene(const Scene& scene) {
+  device_ = rtcNewDevice("threads=1");  // queries only; our own TBB tiles parallelise
+  CHECK(device_ != nullptr) << "rtcNewDevice failed: " << rtcGetDeviceError(nullptr);
+  rtcSetDeviceErrorFunction(device_, EmbreeErrorHandler, nullptr);
+  scene_ = rtcNewScene(device_);
+  rtcSetSceneBuildQuality(scene_, RTC_BUILD_QUALITY_MEDIUM);
+  rtcSetSceneFlags(scene_, RTC_SCENE_FLAG_ROBUST);
+  geometries_.reserve(2 * scene.teeth.size() + scene.gums.size() + scene.diffuse.size());
+  blend_shapes_.resize(scene.teeth.size());
+  for (int i = 0; i < static_cast<int>(scene.teeth.size()); ++i) {
+    const Tooth& tooth = scene.teeth[i];
+    tooth_enamel_geometry_.push_back(AddMesh(tooth.enamel_mesh, {SurfaceKind::kEnamel, i}));
+    tooth_dentin_geometry_.push_back(AddMesh(tooth.dentin_mesh, {SurfaceKind::kDentin, i}));
+    if (!tooth.dentin_modes.empty()) {
+      std::vector<std::vector<Eigen::Vector3d>> modes;
+      for (const TriangleMesh& m : tooth.dentin_modes) modes.push_back(m.positions);
+      std::string error;
+      CHECK(blend_shapes_[i].Init(tooth.dentin_mesh.positions, modes, &error))
+          << "tooth " << tooth.name << ": " << error << " (the scene loader checks this)";
+      if (tooth.dentin_weights.squaredNorm() > 0) SetDentinWeights(i, tooth.dentin_weights);
+    }
+  }
+  for (int i = 0; i < static_cast<int>(scene.gums.size()); ++i) {
+    AddMesh(scene.gums[i].mesh, {SurfaceKind::kGums, i});
+  }
+  for (int i = 0; i < static_cast<int>(scene.diffuse.size()); ++i) {
+    AddMesh(scene.diffuse[i].mesh, {SurfaceKind::kDiffuse, i});
+  }
+  rtcCommitScene(scene_);
+}
+
+EmbreeScene::~EmbreeScene() {
+  for (Geometry& g : geometries_) rtcReleaseGeometry(g.handle);
+  if (scene_) rtcReleaseScene(scene_);
+  if (device_) rtcReleaseDevice(device_);
+}
+
+int EmbreeScene::AddMesh(const TriangleMesh& mesh, GeometryInfo info) {
+  Geometry g;
+  g.info = info;
+  g.mesh = &mesh;
+  g.positions = mesh.positions;
+  // Embree may read 16 bytes at the last vertex: one float of padding.
+  g.float_positions.resize(3 * mesh.positions.size() + 1, 0.f);
+  for (size_t v = 0; v < mesh.positions.size(); ++v) {
+    for (int k = 0; k < 3; ++k) g.float_positions[3 * v + k] = static_cast<float>(mesh.positions[v][k]);
+  }
+  g.handle = rtcNewGeometry(device_, RTC_GEOMETRY_TYPE_TRIANGLE);
+  rtcSetSharedGeometryBuffer(g.handle, RTC_BUFFER_TYPE_VERTEX, 0, RTC_FORMAT_FLOAT3,
+                             g.float_positions.data(), 0, 3 * sizeof(float),
+                             mesh.positions.size());
+  unsigned* indices = static_cast<unsigned*>(rtcSetNewGeometryBuffer(
+      g.handle, RTC_BUFFER_TYPE_INDEX, 0, RTC_FORMAT_UINT3, 3 * sizeof(unsigned),
+      mesh.triangles.size()));
+  for (size_t t = 0; t < mesh.triangles.size(); ++t) {
+    for (int k = 0; k < 3; ++k) indices[3 * t + k] = static_cast<unsigned>(mesh.triangles[t][k]);
+  }
+  if (info.kind == SurfaceKind::kDentin) {
+    rtcSetGeometryBuildQuality(g.handle, RTC_BUILD_QUALITY_REFIT);
+  }
+  rtcCommitGeometry(g.handle);
+  const unsigned id = rtcAttachGeometry(scene_, g.handle);
+  CHECK_EQ(id, geometries_.size()) << "Embree geometry IDs must be consecutive";
+  geometries_.push_back(std::move(g));
+  return static_cast<int>(id);
+}
+
+void EmbreeScene::SetDentinWeights(int tooth, const Eigen::Vector3d& weights) {
+  Geometry& g = geometries_[tooth_dentin_geometry_[tooth]];
+  const DentinBlendShape& shape = blend_shapes_[tooth];
+  if (shape.num_modes() == 0) return;
+  shape.Deform(weights, &g.positions);
+  for (size_t v = 0; v < g.positions.size(); ++v) {
+    for (int k = 0; k < 3; ++k) g.float_positions[3 * v + k] = static_cast<float>(g.positions[v][k]);
+  }
+  rtcUpdateGeometryBuffer(g.handle, RTC_BUFFER_TYPE_VERTEX, 0);
+  rtcCommitGeometry(g.handle);
+  if (scene_ != nullptr) rtcCommitScene(scene_);
+}
+
+bool EmbreeScene::Intersect(const Eigen::Vector3d& origin, const Eigen::Vector3d& dir,
+                            double t_min, double t_max, SurfaceHit* hit) const {
+  RTCIntersectContext context;
+  rtcInitIntersectContext(&context);
+  RTCRayHit rh;
+  rh.ray.org_x = static_cast<float>(origin.x());
+  rh.ray.org_y = static_cast<float>(origin.y());
+  rh.ray.org_z = static_cast<float>(origin.z());
+  rh.ray.dir_x = static_cast<float>(dir.x());
+  rh.ray.dir_y = static_cast<float>(dir.y());
+  rh.ray.dir_z = static_cast<float>(dir.z());
+  rh.ray.tnear = static_cast<float>(t_min);
+  rh.ray.tfar = t_max >= std::numeric_limits<float>::max()
+                    ? std::numeric_limits<float>::infinity()
+                    : static_cast<float>(t_max);
+  rh.ray.time = 0.f;
+  rh.ray.mask = 0xFFFFFFFFu;
+  rh.ray.id = 0;
+  rh.ray.flags = 0;
+  rh.hit.geomID = RTC_INVALID_GEOMETRY_ID;
+  rh.hit.instID[0] = RTC_INVALID_GEOMETRY_ID;
+  rtcIntersect1(scene_, &context, &rh);
+  if (rh.hit.geomID == RTC_INVALID_GEOMETRY_ID) return false;
+
+  const Geometry& g = geometries_[rh.hit.geomID];
+  const Eigen::Vector3i& tri = g.mesh->triangles[rh.hit.primID];
+  const Eigen::Vector3d& v0 = g.positions[tri[0]];
+  const Eigen::Vector3d& v1 = g.positions[tri[1]];
+  const Eigen::Vector3d& v2 = g.positions[tri[2]];
+  RayTriangleHit refined;
+  // Re-intersect the hit triangle in double precision; fall back to Embree's values when the
+  // float hit lies just outside the triangle in double arithmetic.
+  const double slack = 1e-3 * (1.0 + rh.ray.tfar);
+  if (IntersectRayTriangle(origin, dir, v0, v1, v2, rh.ray.tfar - slack, rh.ray.tfar + slack,
+                           &refined)) {
+    hit->t = refined.t;
+    hit->b[0] = refined.b0;
+    hit->b[1] = refined.b1;
+    hit->b[2] = refined.b2;
+  } else {
+    hit->t = rh.ray.tfar;
+    hit->b[1] = rh.hit.u;
+    hit->b[2] = rh.hit.v;
+    hit->b[0] = 1.0 - rh.hit.u - rh.hit.v;
+  }
+  hit->position = origin + hit->t * dir;
+  hit->normal = TriangleNormal(v0, v1, v2).normalized();
+  hit->geometry = static_cast<int>(rh.hit.geomID);
+  hit->triangle = static_cast<int>(rh.hit.primID);
+  if (g.mesh->has_uvs()) {
+    hit->uv = hit->b[0] * g.mesh->uvs[tri[0]] + hit->b[1] * g.mesh->uvs[tri[1]] +
+              hit->b[2] * g.mesh->uvs[tri[2]];
+  } else {
+    hit->uv.setZero();
+  }
+  return true;
+}
+
+bool EmbreeScene::ClosestDentinPoint(int tooth, const Eigen::Vector3d& p, double radius,
+                                     DentinClosestPoint* result) const {
+  const int geometry = tooth_dentin_geometry_[tooth];
+  PointQueryState state;
+  state.positions = &geometries_[geometry].positions;
+  state.mesh = geometries_[geometry].mesh;
+  state.geometry = static_cast<unsigned>(geometry);
+  state.p = p;
+  state.result = result;
+  RTCPointQuery query;
+  query.x = static_cast<float>(p.x());
+  query.y = static_cast<float>(p.y());
+  query.z = static_cast<float>(p.z());
+  query.radius = static_cast<float>(radius);
+  query.time = 0.f;
+  RTCPointQueryContext context;
+  rtcInitPointQueryContext(&context);
+  rtcPointQuery(scene_, &query, &context, DentinPointQueryCallback, &state);
+  return state.found;
+}
+
+}  // namespace ivory

@@ -1,0 +1,93 @@
+// The Embree scene of a capture: every mesh as one triangle geometry, geometry IDs mapped to
+// (object, surface kind), hits refined in double precision, deformable dentin (blend shape
+// weights, refit), and closest-point queries against the dentin (ARCHITECTURE.md §3).
+#ifndef IVORY_RENDER_EMBREE_SCENE_H_
+#define IVORY_RENDER_EMBREE_SCENE_H_
+
+#include <embree3/rtcore.h>
+
+#include <string>
+#include <vector>
+
+#include <Eigen/Core>
+
+#include "data/scene.h"
+#include "model/dentin_blend_shape.h"
+
+namespace ivory {
+
+enum class SurfaceKind { kEnamel, kDentin, kGums, kDiffuse };
+
+struct GeometryInfo {
+  SurfaceKind kind;
+  int object;  // index into scene.teeth, scene.gums or scene.diffuse
+};
+
+struct SurfaceHit {
+  double t = 0;               // distance along the (unit) ray direction
+  Eigen::Vector3d position;   // origin + t * direction
+  Eigen::Vector3d normal;     // unit geometric normal, outward for closed meshes
+  Eigen::Vector2d uv = Eigen::Vector2d::Zero();
+  double b[3] = {0, 0, 0};    // barycentrics of the triangle's vertices
+  int geometry = -1;
+  int triangle = -1;
+};
+
+struct DentinClosestPoint {
+  double distance = 0;
+  Eigen::Vector3d point;
+  int triangle = -1;
+  double b[3] = {0, 0, 0};
+};
+
+class EmbreeScene {
+ public:
+  explicit EmbreeScene(const Scene& scene);
+  ~EmbreeScene();
+  EmbreeScene(const EmbreeScene&) = delete;
+  EmbreeScene& operator=(const EmbreeScene&) = delete;
+
+  // Nearest surface along origin + t dir, t in (t_min, t_max); dir must be unit length.
+  // The hit is refined in double precision against the hit triangle. Thread-safe.
+  bool Intersect(const Eigen::Vector3d& origin, const Eigen::Vector3d& dir, double t_min,
+                 double t_max, SurfaceHit* hit) const;
+
+  // Closest point of tooth `tooth`'s dentin surface to p within `radius`. Thread-safe.
+  bool ClosestDentinPoint(int tooth, const Eigen::Vector3d& p, double radius,
+                          DentinClosestPoint* result) const;
+
+  // Deforms tooth `tooth`'s dentin to D(c) (paper eq. 5) and refits the BVH. Not thread-safe
+  // with respect to queries.
+  void SetDentinWeights(int tooth, const Eigen::Vector3d& weights);
+
+  int num_geometries() const { return static_cast<int>(geometries_.size()); }
+  const GeometryInfo& info(int geometry) const { return geometries_[geometry].info; }
+  int enamel_geometry(int tooth) const { return tooth_enamel_geometry_[tooth]; }
+  int dentin_geometry(int tooth) const { return tooth_dentin_geometry_[tooth]; }
+  const std::vector<Eigen::Vector3d>& positions(int geometry) const {
+    return geometries_[geometry].positions;
+  }
+  const TriangleMesh& mesh(int geometry) const { return *geometries_[geometry].mesh; }
+  const DentinBlendShape& blend_shape(int tooth) const { return blend_shapes_[tooth]; }
+
+ private:
+  struct Geometry {
+    GeometryInfo info;
+    const TriangleMesh* mesh;               // topology and UVs
+    std::vector<Eigen::Vector3d> positions;  // current (deformed) positions, double
+    std::vector<float> float_positions;      // Embree's copy (+ padding)
+    RTCGeometry handle = nullptr;
+  };
+  int AddMesh(const TriangleMesh& mesh, GeometryInfo info);
+
+  RTCDevice device_ = nullptr;
+  RTCScene scene_ = nullptr;
+  std::vector<Geometry> geometries_;
+  std::vector<int> tooth_enamel_geometry_;
+  std::vector<int> tooth_dentin_geometry_;
+  std::vector<DentinBlendShape> blend_shapes_;
+};
+
+}  // namespace ivory
+
+#endif  // IVORY_RENDER_EMBREE_SCENE_H_

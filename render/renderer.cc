@@ -1,0 +1,26 @@
+#include "render/renderer.h"
+
+#include "render/medium_state.h"
+#include "render/volume_path_tracer.h"
+
+namespace ivory {
+
+std::unique_ptr<Renderer> Renderer::Create(const Scene& scene, std::string* error) {
+  if (scene.cameras.empty()) {
+    *error = "the scene has no cameras: nothing to render";
+    return nullptr;
+  }
+  if (scene.lights.empty()) {
+    *error = "the scene has no lights: nothing to render";
+    return nullptr;
+  }
+  const size_t geometries = 2 * scene.teeth.size() + scene.gums.size() + scene.diffuse.size();
+  if (geometries > static_cast<size_t>(kMaxGeometries)) {
+    *error = "the scene has " + std::to_string(geometries) + " meshes; the renderer supports " +
+             std::to_string(kMaxGeometries);
+    return nullptr;
+  }
+  return std::make_unique<VolumePathTracer>(scene);
+}
+
+}  // namespace ivory
