@@ -2,6 +2,7 @@
 
 #include <glog/logging.h>
 
+#include <algorithm>
 #include <cmath>
 #include <limits>
 
@@ -30,10 +31,12 @@ bool DentinPointQueryCallback(RTCPointQueryFunctionArguments* args) {
   const auto& pos = *state->positions;
   const ClosestPointResult r = ClosestPointOnTriangle(state->p, pos[tri[0]], pos[tri[1]], pos[tri[2]]);
   if (r.distance >= args->query->radius) return false;
-  args->query->radius = static_cast<float>(r.distance);
+  // Round up so that float rounding never culls a triangle nearer by less than an ulp.
+  args->query->radius = std::nextafter(static_cast<float>(r.distance), 1e30f);
   DentinClosestPoint* out = state->result;
   out->distance = r.distance;
   out->point = r.point;
+  out->direction = r.direction;
   out->triangle = static_cast<int>(args->primID);
   out->b[0] = r.b0;
   out->b[1] = r.b1;
@@ -154,21 +157,30 @@ bool EmbreeScene::Intersect(const Eigen::Vector3d& origin, const Eigen::Vector3d
   const Eigen::Vector3d& v1 = g.positions[tri[1]];
   const Eigen::Vector3d& v2 = g.positions[tri[2]];
   RayTriangleHit refined;
-  // Re-intersect the hit triangle in double precision; fall back to Embree's values when the
-  // float hit lies just outside the triangle in double arithmetic.
+  // Re-intersect the hit triangle in double precision. A float hit on an edge may fall just
+  // outside the triangle in double arithmetic: then intersect its plane, so that t stays a
+  // smooth function of the vertices, and clamp the barycentrics.
   const double slack = 1e-3 * (1.0 + rh.ray.tfar);
-  if (IntersectRayTriangle(origin, dir, v0, v1, v2, rh.ray.tfar - slack, rh.ray.tfar + slack,
-                           &refined)) {
-    hit->t = refined.t;
-    hit->b[0] = refined.b0;
-    hit->b[1] = refined.b1;
-    hit->b[2] = refined.b2;
-  } else {
-    hit->t = rh.ray.tfar;
-    hit->b[1] = rh.hit.u;
-    hit->b[2] = rh.hit.v;
-    hit->b[0] = 1.0 - rh.hit.u - rh.hit.v;
+  if (!IntersectRayTriangle(origin, dir, v0, v1, v2, rh.ray.tfar - slack, rh.ray.tfar + slack,
+                            &refined)) {
+    if (!IntersectRayTrianglePlane(origin, dir, v0, v1, v2, &refined)) {
+      refined.t = rh.ray.tfar;
+      refined.b1 = rh.hit.u;
+      refined.b2 = rh.hit.v;
+      refined.b0 = 1.0 - rh.hit.u - rh.hit.v;
+    }
+    refined.b0 = std::max(0.0, refined.b0);
+    refined.b1 = std::max(0.0, refined.b1);
+    refined.b2 = std::max(0.0, refined.b2);
+    const double sum = refined.b0 + refined.b1 + refined.b2;
+    refined.b0 /= sum;
+    refined.b1 /= sum;
+    refined.b2 /= sum;
   }
+  hit->t = refined.t;
+  hit->b[0] = refined.b0;
+  hit->b[1] = refined.b1;
+  hit->b[2] = refined.b2;
   hit->position = origin + hit->t * dir;
   hit->normal = TriangleNormal(v0, v1, v2).normalized();
   hit->geometry = static_cast<int>(rh.hit.geomID);

@@ -36,6 +36,7 @@ struct SurfaceHit {
 struct DentinClosestPoint {
   double distance = 0;
   Eigen::Vector3d point;
+  Eigen::Vector3d direction = Eigen::Vector3d::Zero();  // unit (p − point) / distance
   int triangle = -1;
   double b[3] = {0, 0, 0};
 };

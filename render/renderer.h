@@ -21,6 +21,12 @@ struct RenderOptions {
   bool beauty = false;    // GGX rough-dielectric highlights in place of the delta reflection
   double beauty_roughness = 0.12;  // GGX alpha of the beauty lobe
   int roulette_depth = 5;  // Russian roulette from this many scattering vertices on
+  // Fixed-proposal sampling (ARCHITECTURE.md §7, for derivative tests): free flights from one
+  // constant proposal extinction in every medium, isotropic directions, boundary branches with
+  // probability 1/2, no Russian roulette. With a fixed seed the estimate is then a smooth
+  // function of every parameter.
+  bool fixed_proposal = false;
+  double proposal_sigma_t = 0.5;  // 1/mm
   // Called from the rendering threads, serialised, after each finished tile.
   std::function<void(int tiles_done, int tiles_total)> progress;
 };

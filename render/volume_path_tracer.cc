@@ -2,6 +2,7 @@
 
 #include <glog/logging.h>
 #include <tbb/blocked_range.h>
+#include <tbb/enumerable_thread_specific.h>
 #include <tbb/parallel_for.h>
 #include <tbb/task_arena.h>
 
@@ -9,6 +10,7 @@
 #include <chrono>
 #include <cmath>
 #include <limits>
+#include <functional>
 #include <mutex>
 
 #include "model/absorption_lookup.h"
@@ -31,6 +33,14 @@ constexpr double kBlendCutoff = 8.0;
 constexpr int kTileSize = 16;
 
 double Sigmoid(double x) { return 1.0 / (1.0 + std::exp(-x)); }
+constexpr double kIsotropicPdf = 1.0 / (4.0 * kPi);
+
+Eigen::Vector3d SampleSphere(double u1, double u2) {
+  const double z = 1 - 2 * u1;
+  const double r = std::sqrt(std::max(0.0, 1 - z * z));
+  const double phi = 2 * kPi * u2;
+  return {r * std::cos(phi), r * std::sin(phi), z};
+}
 
 // Two-sided Lambertian: the hemisphere facing the arriving ray.
 Eigen::Vector3d SampleCosineHemisphere(const Eigen::Vector3d& n, double u1, double u2) {
@@ -54,6 +64,20 @@ double GgxG1(double cos_v, double alpha) {
 }
 
 }  // namespace
+
+double BlendWeight(double q, double s) {
+  if (q >= kBlendCutoff * s) return 1.0;
+  if (q <= -kBlendCutoff * s) return 0.0;
+  const double lo = Sigmoid(-kBlendCutoff), hi = Sigmoid(kBlendCutoff);
+  return (Sigmoid(q / s) - lo) / (hi - lo);
+}
+
+double BlendWeightDerivative(double q, double s) {
+  if (std::abs(q) >= kBlendCutoff * s) return 0.0;
+  const double lo = Sigmoid(-kBlendCutoff), hi = Sigmoid(kBlendCutoff);
+  const double l = Sigmoid(q / s);
+  return l * (1 - l) / (s * (hi - lo));
+}
 
 VolumePathTracer::VolumePathTracer(const Scene& scene)
     : scene_(scene), embree_(scene), resolver_(embree_) {}
@@ -106,16 +130,9 @@ ScatteringVertex VolumePathTracer::MakeScatteringVertex(const Region& region,
   const Tooth& tooth = scene_.teeth[region.object];
   const double s = scene_.render.blend_scale;
   const bool in_enamel = region.kind == RegionKind::kEnamel;
-  const double sign = in_enamel ? 1.0 : -1.0;
-  v.near_dentin =
-      embree_.ClosestDentinPoint(region.object, p, kBlendCutoff * s, &v.closest);
-  if (v.near_dentin) {
-    v.q = sign * v.closest.distance;
-    v.blend = Sigmoid(v.q / s);
-  } else {
-    v.q = sign * kBlendCutoff * s;
-    v.blend = in_enamel ? 1.0 : 0.0;
-  }
+  v.near_dentin = embree_.ClosestDentinPoint(region.object, p, kBlendCutoff * s, &v.closest);
+  v.q = (in_enamel ? 1.0 : -1.0) * (v.near_dentin ? v.closest.distance : kBlendCutoff * s);
+  v.blend = BlendWeight(v.q, s);
   const double l = v.blend;
   const Medium& e = tooth.enamel;
   const Medium& d = tooth.dentin;
@@ -126,10 +143,142 @@ ScatteringVertex VolumePathTracer::MakeScatteringVertex(const Region& region,
   return v;
 }
 
+// ---------------------------------------------------------------------------------------------
+// Score terms: ∂ ln ψ / ∂θ of each interaction (ARCHITECTURE.md §5).
+// ---------------------------------------------------------------------------------------------
+
+int VolumePathTracer::SigmaTOffset(const Region& region, const ParameterLayout& layout) const {
+  switch (region.kind) {
+    case RegionKind::kEnamel:
+      return layout.ToothMedium(region.object, false, MediumParameter::kSigmaT);
+    case RegionKind::kDentin:
+      return layout.ToothMedium(region.object, true, MediumParameter::kSigmaT);
+    case RegionKind::kGums: return layout.GumsMedium(region.object, MediumParameter::kSigmaT);
+    case RegionKind::kAir: break;
+  }
+  return -1;
+}
+
+void VolumePathTracer::ScoreSegment(const Region& region, double length,
+                                    const ParameterLayout& layout, PathScore* score) const {
+  if (region.kind == RegionKind::kAir || length <= 0) return;
+  score->AddRgb(SigmaTOffset(region, layout), Rgb::Constant(-length));  // T = e^{−σ t}
+}
+
+void VolumePathTracer::ScoreBoundary(int geometry, const SurfaceHit& hit, const Rgb& absorption,
+                                     const ParameterLayout& layout, PathScore* score) const {
+  const GeometryInfo& info = embree_.info(geometry);
+  const Surface& surface = BoundarySurface(geometry);
+  const int base = info.kind == SurfaceKind::kGums ? layout.GumsAbsorption(info.object)
+                                                   : layout.ToothAbsorption(info.object);
+  if (surface.texture.empty()) {
+    score->AddRgb(base, absorption.inverse());  // ∂ ln a / ∂a
+    return;
+  }
+  const TexelWeights tw = BilinearTexelWeights(surface.texture, hit.uv);
+  for (int k = 0; k < 4; ++k) {
+    if (tw.weight[k] != 0) score->AddRgb(base + 3 * tw.index[k], tw.weight[k] / absorption);
+  }
+}
+
+void VolumePathTracer::ScoreDentinCrossing(const SurfaceHit& hit, const Eigen::Vector3d& dir,
+                                           const Region& exited, const Region& entered,
+                                           const ParameterLayout& layout,
+                                           PathScore* score) const {
+  const int tooth = embree_.info(hit.geometry).object;
+  const DentinBlendShape& shape = embree_.blend_shape(tooth);
+  if (shape.num_modes() == 0) return;
+  const Rgb dsigma = SigmaT(entered) - SigmaT(exited);  // ∂ ln T / ∂t_b
+  if ((dsigma == 0).all()) return;
+  const double n_dot_w = hit.normal.dot(dir);
+  if (n_dot_w == 0) return;
+  const Eigen::Vector3i& tri = embree_.mesh(hit.geometry).triangles[hit.triangle];
+  for (int k = 0; k < shape.num_modes(); ++k) {
+    // δt_b = (n · Σ b_i δv_i) / (n · ω), δv_i = ΔB_{k,i} δc_k.
+    double dt_dc = 0;
+    for (int i = 0; i < 3; ++i) dt_dc += hit.b[i] * hit.normal.dot(shape.delta(k, tri[i]));
+    dt_dc /= n_dot_w;
+    score->AddScalar(layout.ToothDentinWeights(tooth) + k, dsigma * dt_dc);
+  }
+}
+
+Eigen::Vector3d VolumePathTracer::BlendWeightGradient(const ScatteringVertex& v) const {
+  Eigen::Vector3d dl_dc = Eigen::Vector3d::Zero();
+  if (!v.near_dentin || v.region.kind == RegionKind::kGums) return dl_dc;
+  const DentinBlendShape& shape = embree_.blend_shape(v.region.object);
+  const double dl_dq = BlendWeightDerivative(v.q, scene_.render.blend_scale);
+  if (shape.num_modes() == 0 || dl_dq == 0 || v.closest.distance <= 0) return dl_dc;
+  // ∂q/∂v_i = −b_i n̂, n̂ = sign (p − x*) / |p − x*| (ARCHITECTURE.md §5, appendix A).
+  const double sign = v.region.kind == RegionKind::kEnamel ? 1.0 : -1.0;
+  const Eigen::Vector3d n_hat = sign * v.closest.direction;
+  const int geometry = embree_.dentin_geometry(v.region.object);
+  const Eigen::Vector3i& tri = embree_.mesh(geometry).triangles[v.closest.triangle];
+  for (int k = 0; k < shape.num_modes(); ++k) {
+    double dq = 0;
+    for (int i = 0; i < 3; ++i) dq -= v.closest.b[i] * n_hat.dot(shape.delta(k, tri[i]));
+    dl_dc[k] = dl_dq * dq;
+  }
+  return dl_dc;
+}
+
+void VolumePathTracer::ScoreScattering(const ScatteringVertex& v, const Eigen::Vector3d& dl_dc,
+                                       const ParameterLayout& layout, PathScore* score) const {
+  // σ_s = α_mix σ_t,region.
+  score->AddRgb(SigmaTOffset(v.region, layout), v.sigma_t.inverse());
+  const Rgb inv_albedo = (v.albedo > 0).select(v.albedo.inverse(), Rgb::Zero());
+  if (v.region.kind == RegionKind::kGums) {
+    score->AddRgb(layout.GumsMedium(v.region.object, MediumParameter::kAlbedo), inv_albedo);
+    return;
+  }
+  const int t = v.region.object;
+  const double l = v.blend;
+  if (l != 0) score->AddRgb(layout.ToothMedium(t, false, MediumParameter::kAlbedo), l * inv_albedo);
+  if (l != 1) {
+    score->AddRgb(layout.ToothMedium(t, true, MediumParameter::kAlbedo), (1 - l) * inv_albedo);
+  }
+  if (dl_dc.squaredNorm() > 0) {
+    const Rgb dln_dl = (scene_.teeth[t].enamel.albedo - scene_.teeth[t].dentin.albedo) * inv_albedo;
+    for (int k = 0; k < 3; ++k) score->AddScalar(layout.ToothDentinWeights(t) + k, dln_dl * dl_dc[k]);
+  }
+}
+
+void VolumePathTracer::ScorePhase(const ScatteringVertex& v, const Eigen::Vector3d& dl_dc,
+                                  double mu, const ParameterLayout& layout,
+                                  PathScore* score) const {
+  const TwoLobeLogDerivatives d = TwoLobeLogGradient(v.phase, mu);
+  if (v.region.kind == RegionKind::kGums) {
+    const int g = v.region.object;
+    score->AddRgb(layout.GumsMedium(g, MediumParameter::kBeta), d.d_beta);
+    score->AddRgb(layout.GumsMedium(g, MediumParameter::kG1), d.d_g1);
+    score->AddRgb(layout.GumsMedium(g, MediumParameter::kG2), d.d_g2);
+    return;
+  }
+  const int t = v.region.object;
+  const double l = v.blend;
+  for (const bool dentin : {false, true}) {
+    const double w = dentin ? 1 - l : l;
+    if (w == 0) continue;
+    score->AddRgb(layout.ToothMedium(t, dentin, MediumParameter::kBeta), w * d.d_beta);
+    score->AddRgb(layout.ToothMedium(t, dentin, MediumParameter::kG1), w * d.d_g1);
+    score->AddRgb(layout.ToothMedium(t, dentin, MediumParameter::kG2), w * d.d_g2);
+  }
+  if (dl_dc.squaredNorm() > 0) {
+    const TwoLobePhase& pe = scene_.teeth[t].enamel.phase;
+    const TwoLobePhase& pd = scene_.teeth[t].dentin.phase;
+    const Rgb dln_dl = d.d_beta * (pe.beta - pd.beta) + d.d_g1 * (pe.g1 - pd.g1) +
+                       d.d_g2 * (pe.g2 - pd.g2);
+    for (int k = 0; k < 3; ++k) score->AddScalar(layout.ToothDentinWeights(t) + k, dln_dl * dl_dc[k]);
+  }
+}
+
+// ---------------------------------------------------------------------------------------------
+// Shadow segments
+// ---------------------------------------------------------------------------------------------
+
 Rgb VolumePathTracer::ShadowTransmittance(const Eigen::Vector3d& p, const Eigen::Vector3d& dir,
-                                          double distance, MediumState state,
-                                          uint64_t* rays, int start_geometry,
-                                          int start_triangle) const {
+                                          double distance, MediumState state, uint64_t* rays,
+                                          int start_geometry, int start_triangle,
+                                          PathScore* score, const ParameterLayout* layout) const {
   Rgb transmittance = Rgb::Ones();
   Eigen::Vector3d origin = p;
   double remaining = distance;
@@ -137,20 +286,28 @@ Rgb VolumePathTracer::ShadowTransmittance(const Eigen::Vector3d& p, const Eigen:
   Region region = resolver_.Resolve(state);
   for (int event = 0; event < kMaxBoundaryEvents; ++event) {
     SurfaceHit hit;
-    const bool found =
-        NextHit(origin, dir, remaining, last_geometry, last_triangle, &hit, rays);
+    const bool found = NextHit(origin, dir, remaining, last_geometry, last_triangle, &hit, rays);
     const double segment = found ? hit.t : remaining;
-    if (region.kind != RegionKind::kAir) transmittance *= (-SigmaT(region) * segment).exp();
+    if (region.kind != RegionKind::kAir) {
+      transmittance *= (-SigmaT(region) * segment).exp();
+      if (score) ScoreSegment(region, segment, *layout, score);
+    }
     if (!found) return transmittance;
     const GeometryInfo& info = embree_.info(hit.geometry);
     if (info.kind == SurfaceKind::kDiffuse) return Rgb::Zero();
     const double cos_dn = dir.dot(hit.normal);
     state.Set(hit.geometry, cos_dn < 0);
     const Region next = resolver_.Resolve(state);
-    if (next != region && info.kind != SurfaceKind::kDentin) {
-      const Surface& surface = BoundarySurface(hit.geometry);
-      const double fresnel = FresnelDielectric(std::abs(cos_dn), surface.eta);
-      transmittance *= (1 - fresnel) * SurfaceAbsorption(surface, hit.uv);
+    if (next != region) {
+      if (info.kind == SurfaceKind::kDentin) {
+        if (score) ScoreDentinCrossing(hit, dir, region, next, *layout, score);
+      } else {
+        const Surface& surface = BoundarySurface(hit.geometry);
+        const double fresnel = FresnelDielectric(std::abs(cos_dn), surface.eta);
+        const Rgb a = SurfaceAbsorption(surface, hit.uv);
+        transmittance *= (1 - fresnel) * a;
+        if (score) ScoreBoundary(hit.geometry, hit, a, *layout, score);
+      }
     }
     region = next;
     origin = hit.position;
@@ -162,10 +319,15 @@ Rgb VolumePathTracer::ShadowTransmittance(const Eigen::Vector3d& p, const Eigen:
   return Rgb::Zero();
 }
 
+// ---------------------------------------------------------------------------------------------
+// Camera paths
+// ---------------------------------------------------------------------------------------------
+
 Rgb VolumePathTracer::TracePath(const Eigen::Vector3d& camera_origin,
                                 const Eigen::Vector3d& camera_direction,
                                 const PointLight& light, const RenderOptions& options,
-                                PathSampler* sampler, uint64_t* rays) const {
+                                PathSampler* sampler, uint64_t* rays, GradientSink* sink,
+                                const ParameterLayout* layout) const {
   Rgb radiance = Rgb::Zero();
   Rgb weight = Rgb::Ones();
   MediumState state;
@@ -173,16 +335,29 @@ Rgb VolumePathTracer::TracePath(const Eigen::Vector3d& camera_origin,
   Eigen::Vector3d dir = camera_direction;
   int last_geometry = -1, last_triangle = -1;
   int depth = 0;
+  const bool fixed = options.fixed_proposal;
+  // Scores of the path so far (S_k) and of the current light connection (s_k^NEE).
+  PathScore path_score, nee_score;
+  PathScore* path = sink ? &path_score : nullptr;
+  PathScore* nee = sink ? &nee_score : nullptr;
 
-  // Light connection shared by volume and diffuse vertices.
+  // Adds L_k to the radiance and, in the gradient pass, L_k (S_k + s_k^NEE) to the sink.
+  auto contribute = [&](const Rgb& contribution) {
+    radiance += contribution;
+    if (sink) {
+      sink->Deposit(contribution, path_score);
+      sink->Deposit(contribution, nee_score);
+    }
+  };
   auto to_light = [&](const Eigen::Vector3d& p, Eigen::Vector3d* wl, double* r) {
     *wl = light.position - p;
     *r = wl->norm();
     *wl /= *r;
   };
-  // Russian roulette on the max channel of the weight; false: the path ends.
+  // Russian roulette on the max channel of the weight; false: the path ends. The fixed-
+  // proposal mode keeps every path (its weights must not decide the path).
   auto survive_roulette = [&]() {
-    if (depth < options.roulette_depth) return true;
+    if (fixed || depth < options.roulette_depth) return true;
     const double q = std::min(1.0, weight.maxCoeff());
     if (sampler->Next() >= q) return false;
     weight /= q;
@@ -190,6 +365,7 @@ Rgb VolumePathTracer::TracePath(const Eigen::Vector3d& camera_origin,
   };
 
   for (int event = 0; event < kMaxBoundaryEvents; ++event) {
+    if (!(weight != 0).any()) break;
     const Region region = resolver_.Resolve(state);
     SurfaceHit hit;
     const bool found = NextHit(origin, dir, kInfinity, last_geometry, last_triangle, &hit, rays);
@@ -199,35 +375,57 @@ Rgb VolumePathTracer::TracePath(const Eigen::Vector3d& camera_origin,
     if (region.kind != RegionKind::kAir) {
       const Rgb sigma = SigmaT(region);
       const int channel = std::min(2, static_cast<int>(3 * sampler->Next()));
-      const double t = -std::log1p(-sampler->Next()) / sigma[channel];
+      const double sigma_sample = fixed ? options.proposal_sigma_t : sigma[channel];
+      const double t = -std::log1p(-sampler->Next()) / sigma_sample;
       if (t < t_surface) {
         const Rgb tr = (-sigma * t).exp();
-        const double pdf = (sigma * tr).mean();
+        const double pdf = fixed ? options.proposal_sigma_t * std::exp(-options.proposal_sigma_t * t)
+                                 : (sigma * tr).mean();
         const ScatteringVertex v = MakeScatteringVertex(region, origin + t * dir);
         weight *= v.albedo * sigma * tr / pdf;
+        Eigen::Vector3d dl_dc = Eigen::Vector3d::Zero();
+        if (path) {
+          dl_dc = BlendWeightGradient(v);
+          ScoreSegment(region, t, *layout, path);
+          ScoreScattering(v, dl_dc, *layout, path);
+        }
 
         // ---- Next-event estimation to the point light.
         Eigen::Vector3d wl;
         double r;
         to_light(v.position, &wl, &r);
-        const Rgb fp = EvalTwoLobe(v.phase, dir.dot(wl));
-        const Rgb tl = ShadowTransmittance(v.position, wl, r, state, rays);
-        radiance += weight * fp * tl * light.intensity / (r * r);
+        const double mu_l = dir.dot(wl);
+        if (nee) {
+          nee->Clear();
+          ScorePhase(v, dl_dc, mu_l, *layout, nee);
+        }
+        const Rgb fp = EvalTwoLobe(v.phase, mu_l);
+        const Rgb tl = ShadowTransmittance(v.position, wl, r, state, rays, -1, -1, nee, layout);
+        contribute(weight * fp * tl * light.intensity / (r * r));
 
         if (++depth >= options.max_depth) break;
-        // ---- Phase sampling: channel uniformly, then its two-lobe HG.
+        // ---- Phase sampling: channel uniformly, then its two-lobe HG (or isotropic).
         const double u0 = sampler->Next(), u1 = sampler->Next();
         const double u2 = sampler->Next(), u3 = sampler->Next();
-        const PhaseSample ps = SampleTwoLobe(v.phase, dir, u0, u1, u2, u3);
-        weight *= ps.value / ps.pdf;
+        Eigen::Vector3d next_dir;
+        if (fixed) {
+          next_dir = SampleSphere(u2, u3);
+          weight *= EvalTwoLobe(v.phase, dir.dot(next_dir)) / kIsotropicPdf;
+        } else {
+          const PhaseSample ps = SampleTwoLobe(v.phase, dir, u0, u1, u2, u3);
+          weight *= ps.value / ps.pdf;
+          next_dir = ps.direction;
+        }
+        if (path) ScorePhase(v, dl_dc, dir.dot(next_dir), *layout, path);
         if (!survive_roulette()) break;
         origin = v.position;
-        dir = ps.direction;
+        dir = next_dir;
         last_geometry = last_triangle = -1;
         continue;
       }
       const Rgb tr = (-sigma * t_surface).exp();
-      weight *= tr / tr.mean();
+      weight *= fixed ? tr / std::exp(-options.proposal_sigma_t * t_surface) : tr / tr.mean();
+      if (path) ScoreSegment(region, t_surface, *layout, path);
     }
     if (!found) break;  // escaped to the black background
 
@@ -240,20 +438,27 @@ Rgb VolumePathTracer::TracePath(const Eigen::Vector3d& camera_origin,
     // ---- Diffuse proxy (oral cavity, backdrop): two-sided Lambertian vertex.
     if (info.kind == SurfaceKind::kDiffuse) {
       const Rgb& albedo = scene_.diffuse[info.object].albedo;
+      const int albedo_offset = layout ? layout->DiffuseAlbedo(info.object) : -1;
+      const Rgb inv_albedo = (albedo > 0).select(albedo.inverse(), Rgb::Zero());
       const Eigen::Vector3d n = cos_dn < 0 ? hit.normal : Eigen::Vector3d(-hit.normal);
       Eigen::Vector3d wl;
       double r;
       to_light(hit.position, &wl, &r);
       const double cos_l = n.dot(wl);
       if (cos_l > 0) {
-        const Rgb tl =
-            ShadowTransmittance(hit.position, wl, r, state, rays, hit.geometry, hit.triangle);
-        radiance += weight * albedo / kPi * cos_l * tl * light.intensity / (r * r);
+        if (nee) {
+          nee->Clear();
+          nee->AddRgb(albedo_offset, inv_albedo);
+        }
+        const Rgb tl = ShadowTransmittance(hit.position, wl, r, state, rays, hit.geometry,
+                                           hit.triangle, nee, layout);
+        contribute(weight * albedo / kPi * cos_l * tl * light.intensity / (r * r));
       }
       if (++depth >= options.max_depth) break;
       const double u0 = sampler->Next(), u1 = sampler->Next();
       dir = SampleCosineHemisphere(n, u0, u1);
       weight *= albedo;
+      if (path) path->AddRgb(albedo_offset, inv_albedo);
       if (!survive_roulette()) break;
       continue;
     }
@@ -262,8 +467,14 @@ Rgb VolumePathTracer::TracePath(const Eigen::Vector3d& camera_origin,
     MediumState next_state = state;
     next_state.Set(hit.geometry, cos_dn < 0);
     const Region next = resolver_.Resolve(next_state);
-    if (next == region || info.kind == SurfaceKind::kDentin) {
-      state = next_state;  // index-matched dentin interface, or a nested surface: no event
+    if (next == region) {
+      state = next_state;  // a surface nested in a higher-priority medium: no event
+      continue;
+    }
+    if (info.kind == SurfaceKind::kDentin) {
+      // Index-matched: the medium changes, nothing else; its position moves with c.
+      if (path) ScoreDentinCrossing(hit, dir, region, next, *layout, path);
+      state = next_state;
       continue;
     }
 
@@ -302,70 +513,63 @@ Rgb VolumePathTracer::TracePath(const Eigen::Vector3d& camera_origin,
         dir = wi;
         continue;
       }
-    } else if (sampler->Next() < fresnel) {
-      dir = dir - 2 * cos_dn * hit.normal;  // weight F / F
-      continue;
+    } else {
+      const double p_reflect = fixed ? 0.5 : fresnel;
+      if (sampler->Next() < p_reflect) {
+        dir = dir - 2 * cos_dn * hit.normal;
+        weight *= fresnel / p_reflect;
+        continue;
+      }
+      weight *= (1 - fresnel) / (1 - p_reflect);
     }
-    weight *= SurfaceAbsorption(surface, hit.uv);  // (1 − F) a / (1 − F)
+    const Rgb a = SurfaceAbsorption(surface, hit.uv);
+    weight *= a;
+    if (path) ScoreBoundary(hit.geometry, hit, a, *layout, path);
     state = next_state;
   }
   return radiance;
 }
 
-Image VolumePathTracer::Render(int camera_index, int light_index, const RenderOptions& options_in,
-                               RenderStats* stats) const {
-  CHECK_GE(camera_index, 0);
-  CHECK_LT(camera_index, static_cast<int>(scene_.cameras.size()));
-  CHECK_GE(light_index, 0);
-  CHECK_LT(light_index, static_cast<int>(scene_.lights.size()));
+// ---------------------------------------------------------------------------------------------
+// Passes over an image
+// ---------------------------------------------------------------------------------------------
+
+RenderOptions VolumePathTracer::Resolve(const RenderOptions& options_in) const {
   RenderOptions options = options_in;
   if (options.spp <= 0) options.spp = scene_.render.spp;
   if (options.max_depth < 0) options.max_depth = scene_.render.max_depth;
   if (options.seed == 0) options.seed = scene_.render.seed;
+  return options;
+}
 
-  const Camera& camera = scene_.cameras[camera_index];
-  const PinholeCamera pinhole(camera);
-  const PointLight& light = scene_.lights[light_index];
+template <class TracePixel>
+void VolumePathTracer::ForEachPixelInTiles(const Camera& camera, const RenderOptions& options,
+                                           TracePixel&& trace_pixel,
+                                           std::vector<uint64_t>* tile_rays,
+                                           const std::function<void(int)>& end_of_tile) const {
   const int tiles_x = (camera.width + kTileSize - 1) / kTileSize;
   const int tiles_y = (camera.height + kTileSize - 1) / kTileSize;
   const int num_tiles = tiles_x * tiles_y;
-  const SamplingPass pass = options.beauty ? SamplingPass::kBeauty : SamplingPass::kImage;
-  // Photos of one capture get independent streams.
-  const uint64_t photo_key = (uint64_t(camera_index) << 48) | (uint64_t(light_index) << 32);
-
-  Image image(camera.width, camera.height, 3);
-  std::vector<uint64_t> tile_rays(num_tiles, 0);
+  tile_rays->assign(num_tiles, 0);
   std::mutex progress_mutex;
   int tiles_done = 0;
-  const auto start = std::chrono::steady_clock::now();
-
   auto render_tile = [&](int tile) {
     const int x0 = (tile % tiles_x) * kTileSize, y0 = (tile / tiles_x) * kTileSize;
     const int x1 = std::min(x0 + kTileSize, camera.width);
     const int y1 = std::min(y0 + kTileSize, camera.height);
     uint64_t rays = 0;
     for (int y = y0; y < y1; ++y) {
-      for (int x = x0; x < x1; ++x) {
-        const uint64_t pixel = uint64_t(y) * camera.width + x;
-        Rgb sum = Rgb::Zero();
-        for (int s = 0; s < options.spp; ++s) {
-          PathSampler sampler(options.seed, pass, photo_key | pixel, s);
-          const double px = x + sampler.Next(), py = y + sampler.Next();
-          sum += TracePath(pinhole.center(), pinhole.Direction(px, py), light, options, &sampler,
-                           &rays);
-        }
-        sum /= options.spp;
-        for (int c = 0; c < 3; ++c) image.at(x, y, c) = static_cast<float>(sum[c]);
-      }
+      for (int x = x0; x < x1; ++x) trace_pixel(x, y, &rays);
     }
-    tile_rays[tile] = rays;
+    (*tile_rays)[tile] = rays;
+    if (end_of_tile) end_of_tile(tile);
     if (options.progress) {
       std::lock_guard<std::mutex> lock(progress_mutex);
       options.progress(++tiles_done, num_tiles);
     }
   };
-
-  const int threads = options.threads > 0 ? options.threads : tbb::this_task_arena::max_concurrency();
+  const int threads =
+      options.threads > 0 ? options.threads : tbb::this_task_arena::max_concurrency();
   tbb::task_arena arena(threads);
   arena.execute([&] {
     tbb::parallel_for(tbb::blocked_range<int>(0, num_tiles, 1),
@@ -373,15 +577,135 @@ Image VolumePathTracer::Render(int camera_index, int light_index, const RenderOp
                         for (int t = range.begin(); t != range.end(); ++t) render_tile(t);
                       });
   });
+}
 
-  if (stats) {
-    stats->seconds =
-        std::chrono::duration<double>(std::chrono::steady_clock::now() - start).count();
-    stats->paths = uint64_t(camera.width) * camera.height * options.spp;
-    stats->rays = 0;
-    for (uint64_t r : tile_rays) stats->rays += r;
-  }
+namespace {
+
+// Photos of one capture get independent streams.
+uint64_t PixelKey(int camera_index, int light_index, int x, int y, int width) {
+  return (uint64_t(camera_index) << 48) | (uint64_t(light_index) << 32) |
+         (uint64_t(y) * width + x);
+}
+
+void FillStats(const std::chrono::steady_clock::time_point& start, uint64_t paths,
+               const std::vector<uint64_t>& tile_rays, RenderStats* stats) {
+  if (!stats) return;
+  stats->seconds = std::chrono::duration<double>(std::chrono::steady_clock::now() - start).count();
+  stats->paths = paths;
+  stats->rays = 0;
+  for (uint64_t r : tile_rays) stats->rays += r;
+}
+
+}  // namespace
+
+Image VolumePathTracer::Render(int camera_index, int light_index, const RenderOptions& options_in,
+                               RenderStats* stats) const {
+  CHECK_GE(camera_index, 0);
+  CHECK_LT(camera_index, static_cast<int>(scene_.cameras.size()));
+  CHECK_GE(light_index, 0);
+  CHECK_LT(light_index, static_cast<int>(scene_.lights.size()));
+  const RenderOptions options = Resolve(options_in);
+  const Camera& camera = scene_.cameras[camera_index];
+  const PinholeCamera pinhole(camera);
+  const PointLight& light = scene_.lights[light_index];
+  const SamplingPass pass = options.beauty ? SamplingPass::kBeauty : SamplingPass::kImage;
+  const auto start = std::chrono::steady_clock::now();
+
+  Image image(camera.width, camera.height, 3);
+  auto trace_pixel = [&](int x, int y, uint64_t* rays) {
+    const uint64_t key = PixelKey(camera_index, light_index, x, y, camera.width);
+    Rgb sum = Rgb::Zero();
+    for (int s = 0; s < options.spp; ++s) {
+      PathSampler sampler(options.seed, pass, key, s);
+      const double px = x + sampler.Next(), py = y + sampler.Next();
+      sum += TracePath(pinhole.center(), pinhole.Direction(px, py), light, options, &sampler, rays);
+    }
+    sum /= options.spp;
+    for (int c = 0; c < 3; ++c) image.at(x, y, c) = static_cast<float>(sum[c]);
+  };
+  std::vector<uint64_t> tile_rays;
+  ForEachPixelInTiles(camera, options, trace_pixel, &tile_rays, nullptr);
+  FillStats(start, uint64_t(camera.width) * camera.height * options.spp, tile_rays, stats);
   return image;
+}
+
+void VolumePathTracer::RenderGradient(int camera_index, int light_index, const Image& adjoint,
+                                      const ParameterLayout& layout,
+                                      const RenderOptions& options_in,
+                                      const GradientPassOptions& gradient_options,
+                                      std::vector<double>* gradient, RenderStats* stats) const {
+  const RenderOptions options = Resolve(options_in);
+  const Camera& camera = scene_.cameras[camera_index];
+  CHECK_EQ(adjoint.width, camera.width) << "adjoint image and camera resolution differ";
+  CHECK_EQ(adjoint.height, camera.height) << "adjoint image and camera resolution differ";
+  CHECK_GE(adjoint.channels, 3);
+  CHECK_EQ(static_cast<int>(gradient->size()), layout.size());
+  const PinholeCamera pinhole(camera);
+  const PointLight& light = scene_.lights[light_index];
+  const SamplingPass pass =
+      gradient_options.reuse_image_samples ? SamplingPass::kImage : SamplingPass::kGradient;
+  const auto start = std::chrono::steady_clock::now();
+
+  // Per-thread dense accumulators; each tile flushes its own sorted (index, value) list, and
+  // the lists are summed in tile order, so the result does not depend on the thread count.
+  tbb::enumerable_thread_specific<GradientAccumulator> accumulators(
+      [&] { return GradientAccumulator(layout.size()); });
+  const int num_tiles = ((camera.width + kTileSize - 1) / kTileSize) *
+                        ((camera.height + kTileSize - 1) / kTileSize);
+  std::vector<std::vector<std::pair<int, double>>> tile_gradients(num_tiles);
+
+  auto trace_pixel = [&](int x, int y, uint64_t* rays) {
+    Rgb w(adjoint.at(x, y, 0), adjoint.at(x, y, 1), adjoint.at(x, y, 2));
+    if ((w == 0).all()) return;  // nothing to differentiate: skip the pixel's paths
+    GradientSink sink;
+    sink.adjoint = w / options.spp;
+    sink.accumulator = &accumulators.local();
+    const uint64_t key = PixelKey(camera_index, light_index, x, y, camera.width);
+    for (int s = 0; s < options.spp; ++s) {
+      PathSampler sampler(options.seed, pass, key, s);
+      const double px = x + sampler.Next(), py = y + sampler.Next();
+      TracePath(pinhole.center(), pinhole.Direction(px, py), light, options, &sampler, rays,
+                &sink, &layout);
+    }
+  };
+  std::vector<uint64_t> tile_rays;
+  ForEachPixelInTiles(camera, options, trace_pixel, &tile_rays,
+                      [&](int tile) { accumulators.local().Flush(&tile_gradients[tile]); });
+  for (const auto& tile : tile_gradients) {
+    for (const auto& [index, value] : tile) (*gradient)[index] += value;
+  }
+  FillStats(start, uint64_t(camera.width) * camera.height * options.spp, tile_rays, stats);
+}
+
+Eigen::MatrixXd VolumePathTracer::RenderJacobian(int camera_index, int light_index,
+                                                 const ParameterLayout& layout,
+                                                 const RenderOptions& options_in,
+                                                 const GradientPassOptions& gradient_options) const {
+  const RenderOptions options = Resolve(options_in);
+  const Camera& camera = scene_.cameras[camera_index];
+  const PinholeCamera pinhole(camera);
+  const PointLight& light = scene_.lights[light_index];
+  const SamplingPass pass =
+      gradient_options.reuse_image_samples ? SamplingPass::kImage : SamplingPass::kGradient;
+  Eigen::MatrixXd jacobian = Eigen::MatrixXd::Zero(3 * camera.width * camera.height, layout.size());
+  auto trace_pixel = [&](int x, int y, uint64_t* rays) {
+    Eigen::Matrix<double, 3, Eigen::Dynamic> rows =
+        Eigen::Matrix<double, 3, Eigen::Dynamic>::Zero(3, layout.size());
+    GradientSink sink;
+    sink.rows = &rows;
+    const uint64_t key = PixelKey(camera_index, light_index, x, y, camera.width);
+    for (int s = 0; s < options.spp; ++s) {
+      PathSampler sampler(options.seed, pass, key, s);
+      const double px = x + sampler.Next(), py = y + sampler.Next();
+      TracePath(pinhole.center(), pinhole.Direction(px, py), light, options, &sampler, rays,
+                &sink, &layout);
+    }
+    const int row = 3 * (y * camera.width + x);
+    jacobian.middleRows(row, 3) = rows / options.spp;  // pixels own disjoint rows
+  };
+  std::vector<uint64_t> tile_rays;
+  ForEachPixelInTiles(camera, options, trace_pixel, &tile_rays, nullptr);
+  return jacobian;
 }
 
 }  // namespace ivory

@@ -1,15 +1,21 @@
-// The volumetric path tracer of the teeth appearance model (ARCHITECTURE.md §3–§4): image pass
-// and beauty pass. One instance per scene; Render() may be called from one thread at a time and
-// parallelises internally over tiles.
+// The volumetric path tracer of the teeth appearance model (ARCHITECTURE.md §3–§5): the image
+// pass, the beauty pass, and the gradient pass (analytic per-path scores). One instance per
+// scene; each Render* call parallelises internally over tiles and is bit-identical for any
+// thread count.
 #ifndef IVORY_RENDER_VOLUME_PATH_TRACER_H_
 #define IVORY_RENDER_VOLUME_PATH_TRACER_H_
 
 #include <memory>
+#include <vector>
+
+#include <Eigen/Core>
 
 #include "model/medium.h"
+#include "model/parameter_layout.h"
 #include "render/embree_scene.h"
 #include "render/medium_state.h"
 #include "render/path_sampler.h"
+#include "render/path_score.h"
 #include "render/renderer.h"
 
 namespace ivory {
@@ -18,13 +24,25 @@ namespace ivory {
 struct ScatteringVertex {
   Eigen::Vector3d position;
   Region region;
-  Rgb sigma_t;        // of the region (not blended)
-  Rgb albedo;         // α_mix
+  Rgb sigma_t;         // of the region (not blended)
+  Rgb albedo;          // α_mix
   TwoLobePhase phase;  // β_mix, g_mix
-  double blend = 1;   // l: 1 in enamel far from dentin, 0 deep in dentin
-  double q = 0;       // signed distance to dentin (clamped to ±8s), > 0 in enamel
-  DentinClosestPoint closest;  // valid when |q| < 8s
-  bool near_dentin = false;
+  double blend = 1;    // l: 1 in enamel far from dentin, 0 deep in dentin
+  double q = 0;        // signed distance to dentin, > 0 in enamel (valid when near_dentin)
+  DentinClosestPoint closest;
+  bool near_dentin = false;  // |q| < 8 s: l and its derivative are not constant
+};
+
+// The sigmoid blend l(q) of ARCHITECTURE.md §3, cut off at |q| = 8 s. It is rescaled so that it
+// reaches exactly 0 and 1 at the cut-off (a change of at most 3.4e-4): l stays continuous,
+// which finite-difference tests of the dentin shape need.
+double BlendWeight(double q, double s);
+double BlendWeightDerivative(double q, double s);  // dl/dq
+
+struct GradientPassOptions {
+  // Use the image pass's random numbers (a biased gradient: for the bias test, and for
+  // derivative tests of one fixed-seed estimator). Default: an independent stream.
+  bool reuse_image_samples = false;
 };
 
 class VolumePathTracer : public Renderer {
@@ -34,17 +52,33 @@ class VolumePathTracer : public Renderer {
   Image Render(int camera_index, int light_index, const RenderOptions& options,
                RenderStats* stats = nullptr) const override;
 
-  // One camera path's contribution (radiance estimate) for image point (px, py).
+  // Gradient pass: adds Σ_p adjoint_p · ∂C_p/∂x to *gradient (physical parameters in the
+  // order of `layout`, which must be LayoutOf(scene)). `adjoint` is a 3-channel image at the
+  // camera's resolution, e.g. 2 (C − Cref) / M on valid pixels and 0 elsewhere.
+  void RenderGradient(int camera_index, int light_index, const Image& adjoint,
+                      const ParameterLayout& layout, const RenderOptions& options,
+                      const GradientPassOptions& gradient_options, std::vector<double>* gradient,
+                      RenderStats* stats = nullptr) const;
+
+  // Per-pixel Jacobian: row 3 (y W + x) + c is ∂C_{x,y,c}/∂x. Dense: for small P only.
+  Eigen::MatrixXd RenderJacobian(int camera_index, int light_index, const ParameterLayout& layout,
+                                 const RenderOptions& options,
+                                 const GradientPassOptions& gradient_options) const;
+
+  // One camera path's radiance estimate. With `sink`, also deposits the path's gradient.
   Rgb TracePath(const Eigen::Vector3d& origin, const Eigen::Vector3d& direction,
                 const PointLight& light, const RenderOptions& options, PathSampler* sampler,
-                uint64_t* rays) const;
+                uint64_t* rays, GradientSink* sink = nullptr,
+                const ParameterLayout* layout = nullptr) const;
 
   // Transmittance, boundary factors included, from p towards `dir` over `distance`, starting
   // inside the surfaces of `state`. Zero when a diffuse surface blocks the segment. A segment
-  // that starts on a surface names its triangle, so that it is not hit again at t ≈ 0.
+  // that starts on a surface names its triangle, so that it is not hit again at t ≈ 0. With
+  // `score`, adds the segment's log-derivatives.
   Rgb ShadowTransmittance(const Eigen::Vector3d& p, const Eigen::Vector3d& dir, double distance,
                           MediumState state, uint64_t* rays, int start_geometry = -1,
-                          int start_triangle = -1) const;
+                          int start_triangle = -1, PathScore* score = nullptr,
+                          const ParameterLayout* layout = nullptr) const;
 
   ScatteringVertex MakeScatteringVertex(const Region& region, const Eigen::Vector3d& p) const;
 
@@ -53,10 +87,33 @@ class VolumePathTracer : public Renderer {
   const Scene& scene() const { return scene_; }
 
  private:
+  // Tiles of the camera's image, each traced by `trace_pixel(x, y, rays)` on TBB workers.
+  template <class TracePixel>
+  void ForEachPixelInTiles(const Camera& camera, const RenderOptions& options,
+                           TracePixel&& trace_pixel, std::vector<uint64_t>* tile_rays,
+                           const std::function<void(int)>& end_of_tile) const;
+  RenderOptions Resolve(const RenderOptions& options) const;
+
   Rgb SigmaT(const Region& region) const;
   const Surface& BoundarySurface(int geometry) const;
   bool NextHit(const Eigen::Vector3d& origin, const Eigen::Vector3d& dir, double t_max,
                int last_geometry, int last_triangle, SurfaceHit* hit, uint64_t* rays) const;
+
+  // ---- Score terms (ARCHITECTURE.md §5 table).
+  int SigmaTOffset(const Region& region, const ParameterLayout& layout) const;
+  void ScoreSegment(const Region& region, double length, const ParameterLayout& layout,
+                    PathScore* score) const;
+  void ScoreBoundary(int geometry, const SurfaceHit& hit, const Rgb& absorption,
+                     const ParameterLayout& layout, PathScore* score) const;
+  void ScoreDentinCrossing(const SurfaceHit& hit, const Eigen::Vector3d& dir,
+                           const Region& exited, const Region& entered,
+                           const ParameterLayout& layout, PathScore* score) const;
+  void ScoreScattering(const ScatteringVertex& v, const Eigen::Vector3d& dl_dc,
+                       const ParameterLayout& layout, PathScore* score) const;
+  void ScorePhase(const ScatteringVertex& v, const Eigen::Vector3d& dl_dc, double mu,
+                  const ParameterLayout& layout, PathScore* score) const;
+  // ∂l/∂c_k at a vertex near the dentin (zero elsewhere).
+  Eigen::Vector3d BlendWeightGradient(const ScatteringVertex& v) const;
 
   const Scene& scene_;
   EmbreeScene embree_;

@@ -1,0 +1,86 @@
+// Double-precision triangle geometry and its vertex derivatives: ray hits refined after Embree's
+// single-precision traversal (ARCHITECTURE.md §2) and closest points for the signed distance q
+// to the dentin surface, with the derivatives the dentin-shape score needs (ARCHITECTURE.md §5).
+#ifndef IVORY_RENDER_TRIANGLE_GEOMETRY_H_
+#define IVORY_RENDER_TRIANGLE_GEOMETRY_H_
+
+#include <Eigen/Core>
+
+namespace ivory {
+
+struct RayTriangleHit {
+  double t = 0;  // hit = origin + t * direction (direction need not be unit length)
+  double b0 = 0, b1 = 0, b2 = 0;  // barycentrics of v0, v1, v2: hit = b0 v0 + b1 v1 + b2 v2
+};
+
+// Möller–Trumbore in double. Two-sided. Returns true and fills *hit when the ray meets the
+// triangle (edges included) with t_min < t < t_max. Returns false when it misses, when the ray
+// is parallel to the triangle's plane (to a relative tolerance of 1e-12), when the triangle is
+// degenerate or the direction is zero; *hit is then unspecified.
+bool IntersectRayTriangle(const Eigen::Vector3d& origin, const Eigen::Vector3d& direction,
+                          const Eigen::Vector3d& v0, const Eigen::Vector3d& v1,
+                          const Eigen::Vector3d& v2, double t_min, double t_max,
+                          RayTriangleHit* hit);
+
+// The ray's intersection with the triangle's plane, with no inside or range test: barycentrics
+// may be negative (they still satisfy hit = b0 v0 + b1 v1 + b2 v2) and t may be any sign. False
+// only for a parallel ray or a degenerate triangle. For refining a single-precision hit that lies
+// on an edge in float but just outside the triangle in double: t stays a smooth function of the
+// vertices (HitDistanceVertexGradient applies unchanged), where falling back to the float t would
+// not be.
+bool IntersectRayTrianglePlane(const Eigen::Vector3d& origin, const Eigen::Vector3d& direction,
+                               const Eigen::Vector3d& v0, const Eigen::Vector3d& v1,
+                               const Eigen::Vector3d& v2, RayTriangleHit* hit);
+
+// Unnormalised geometric normal (v1 - v0) x (v2 - v0): counter-clockwise vertices face it, and
+// its length is twice the triangle's area.
+Eigen::Vector3d TriangleNormal(const Eigen::Vector3d& v0, const Eigen::Vector3d& v1,
+                               const Eigen::Vector3d& v2);
+
+// ∂t/∂v_i of a hit's ray parameter when vertex i moves and the ray stays fixed:
+// dt_dv[i] = b_i n / (n·d) with n the triangle normal (any scale; it cancels) and d the ray
+// direction that produced `hit`. To first order only the plane's offset at the hit point matters;
+// its tilt does not, because the hit lies on the plane.
+void HitDistanceVertexGradient(const Eigen::Vector3d& direction, const Eigen::Vector3d& v0,
+                               const Eigen::Vector3d& v1, const Eigen::Vector3d& v2,
+                               const RayTriangleHit& hit, Eigen::Vector3d dt_dv[3]);
+
+struct ClosestPointResult {
+  enum Feature { kFace, kEdge01, kEdge12, kEdge20, kVertex0, kVertex1, kVertex2 };
+  Eigen::Vector3d point = Eigen::Vector3d::Zero();  // x* = b0 v0 + b1 v1 + b2 v2
+  double b0 = 0, b1 = 0, b2 = 0;  // sum to 1; exactly 0 off the feature, exactly 1 at a vertex
+  double distance = 0;            // |p - x*|
+  // (p - x*)/|p - x*|, formed in the feature's own frame (accurate even for p within rounding of
+  // the triangle); zero when p lies on the triangle.
+  Eigen::Vector3d direction = Eigen::Vector3d::Zero();
+  Feature feature = kFace;  // the Voronoi region of the triangle that p lies in
+};
+
+// Closest point of triangle (v0, v1, v2) to p (Ericson, Real-Time Collision Detection §5.1.5),
+// in double. A degenerate triangle (zero area to a relative 1e-12 in the sine of its angle at v0)
+// is treated as its three edges, so the result is still the closest point of the point set.
+ClosestPointResult ClosestPointOnTriangle(const Eigen::Vector3d& p, const Eigen::Vector3d& v0,
+                                          const Eigen::Vector3d& v1, const Eigen::Vector3d& v2);
+
+// ∂|p - x*|/∂v_i = -b_i (p - x*)/|p - x*| with p fixed (envelope theorem: x* slides within its
+// feature, perpendicular to p - x*, so only the b_i-weighted motion of the feature counts; one
+// formula for face, edge and vertex cases, ARCHITECTURE.md §5). `r` must be the result for p
+// (the direction is taken from r.direction).
+// When p lies on the triangle (distance 0) the distance is not differentiable and all three
+// gradients are set to zero.
+void ClosestPointDistanceVertexGradient(const Eigen::Vector3d& p, const ClosestPointResult& r,
+                                        Eigen::Vector3d dd_dv[3]);
+
+// ∂|p - x*|/∂p = (p - x*)/|p - x*| = r.direction (zero when p lies on the triangle).
+Eigen::Vector3d ClosestPointDistancePointGradient(const Eigen::Vector3d& p,
+                                                  const ClosestPointResult& r);
+
+// Signed distance q = sign * |p - x*| with sign = +1 or -1 (for the dentin blend: +1 when p is
+// outside D, in enamel; -1 inside, in dentin). The sign is constant where q is differentiable,
+// so ∂q/∂v_i = sign * ∂|p - x*|/∂v_i = -b_i n̂ with n̂ = sign (p - x*)/|p - x*|.
+void SignedDistanceVertexGradient(const Eigen::Vector3d& p, const ClosestPointResult& r,
+                                  double sign, Eigen::Vector3d dq_dv[3]);
+
+}  // namespace ivory
+
+#endif  // IVORY_RENDER_TRIANGLE_GEOMETRY_H_
