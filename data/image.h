@@ -24,6 +24,10 @@ struct Image {
 // (PNG, JPEG, TIFF) are treated as sRGB-encoded and linearised; float formats are linear.
 bool ReadImage(const std::string& path, Image* image, std::string* error);
 
+// Reads an image without colour decoding: integer codes scaled to [0, 1], floats as stored. The
+// reader for what WriteMaskPng writes.
+bool ReadImageRaw(const std::string& path, Image* image, std::string* error);
+
 // Linear float EXR (half is not used: photos keep their precision). Atomic.
 bool WriteExr(const std::string& path, const Image& image, std::string* error);
 

@@ -1,4 +1,5 @@
-// Triangle meshes: loading (OBJ/PLY/STL through Assimp, identical vertices joined), writing
+// Triangle meshes: loading (OBJ by our own double-precision parser that keeps vertex order;
+// PLY/STL through Assimp; identical vertices joined), writing
 // (OBJ with UVs), and the topology checks the scene format requires.
 #ifndef IVORY_DATA_MESH_H_
 #define IVORY_DATA_MESH_H_
