@@ -340,6 +340,9 @@ Rgb VolumePathTracer::TracePath(const Eigen::Vector3d& camera_origin,
   PathScore path_score, nee_score;
   PathScore* path = sink ? &path_score : nullptr;
   PathScore* nee = sink ? &nee_score : nullptr;
+  // Fixed-proposal mode: the sampled free path carries across surfaces without an event
+  // (memoryless proposal), so that moving the dentin surface never re-draws a flight.
+  double carried_flight = -1;
 
   // Adds L_k to the radiance and, in the gradient pass, L_k (S_k + s_k^NEE) to the sink.
   auto contribute = [&](const Rgb& contribution) {
@@ -374,9 +377,15 @@ Rgb VolumePathTracer::TracePath(const Eigen::Vector3d& camera_origin,
     // ---- Free flight: spectral MIS over channels, p(t) = (1/3) Σc σc e^{−σc t}.
     if (region.kind != RegionKind::kAir) {
       const Rgb sigma = SigmaT(region);
-      const int channel = std::min(2, static_cast<int>(3 * sampler->Next()));
-      const double sigma_sample = fixed ? options.proposal_sigma_t : sigma[channel];
-      const double t = -std::log1p(-sampler->Next()) / sigma_sample;
+      double t;
+      if (fixed && carried_flight >= 0) {
+        t = carried_flight;
+      } else {
+        const int channel = std::min(2, static_cast<int>(3 * sampler->Next()));
+        const double sigma_sample = fixed ? options.proposal_sigma_t : sigma[channel];
+        t = -std::log1p(-sampler->Next()) / sigma_sample;
+      }
+      carried_flight = -1;
       if (t < t_surface) {
         const Rgb tr = (-sigma * t).exp();
         const double pdf = fixed ? options.proposal_sigma_t * std::exp(-options.proposal_sigma_t * t)
@@ -426,6 +435,7 @@ Rgb VolumePathTracer::TracePath(const Eigen::Vector3d& camera_origin,
       const Rgb tr = (-sigma * t_surface).exp();
       weight *= fixed ? tr / std::exp(-options.proposal_sigma_t * t_surface) : tr / tr.mean();
       if (path) ScoreSegment(region, t_surface, *layout, path);
+      if (fixed) carried_flight = t - t_surface;
     }
     if (!found) break;  // escaped to the black background
 
@@ -437,6 +447,7 @@ Rgb VolumePathTracer::TracePath(const Eigen::Vector3d& camera_origin,
 
     // ---- Diffuse proxy (oral cavity, backdrop): two-sided Lambertian vertex.
     if (info.kind == SurfaceKind::kDiffuse) {
+      carried_flight = -1;
       const Rgb& albedo = scene_.diffuse[info.object].albedo;
       const int albedo_offset = layout ? layout->DiffuseAlbedo(info.object) : -1;
       const Rgb inv_albedo = (albedo > 0).select(albedo.inverse(), Rgb::Zero());
@@ -477,6 +488,7 @@ Rgb VolumePathTracer::TracePath(const Eigen::Vector3d& camera_origin,
       state = next_state;
       continue;
     }
+    carried_flight = -1;  // a boundary event ends the flight
 
     // ---- Thin dielectric boundary: reflect with probability F, else go straight on.
     const Surface& surface = BoundarySurface(hit.geometry);
@@ -598,8 +610,20 @@ void FillStats(const std::chrono::steady_clock::time_point& start, uint64_t path
 
 }  // namespace
 
-Image VolumePathTracer::Render(int camera_index, int light_index, const RenderOptions& options_in,
+Image VolumePathTracer::Render(int camera_index, int light_index, const RenderOptions& options,
                                RenderStats* stats) const {
+  const Camera& camera = scene_.cameras[camera_index];
+  const std::vector<Rgb> radiance = RenderRadiance(camera_index, light_index, options, stats);
+  Image image(camera.width, camera.height, 3);
+  for (size_t p = 0; p < radiance.size(); ++p) {
+    for (int c = 0; c < 3; ++c) image.pixels[3 * p + c] = static_cast<float>(radiance[p][c]);
+  }
+  return image;
+}
+
+std::vector<Rgb> VolumePathTracer::RenderRadiance(int camera_index, int light_index,
+                                                  const RenderOptions& options_in,
+                                                  RenderStats* stats) const {
   CHECK_GE(camera_index, 0);
   CHECK_LT(camera_index, static_cast<int>(scene_.cameras.size()));
   CHECK_GE(light_index, 0);
@@ -611,7 +635,7 @@ Image VolumePathTracer::Render(int camera_index, int light_index, const RenderOp
   const SamplingPass pass = options.beauty ? SamplingPass::kBeauty : SamplingPass::kImage;
   const auto start = std::chrono::steady_clock::now();
 
-  Image image(camera.width, camera.height, 3);
+  std::vector<Rgb> image(size_t(camera.width) * camera.height, Rgb::Zero());
   auto trace_pixel = [&](int x, int y, uint64_t* rays) {
     const uint64_t key = PixelKey(camera_index, light_index, x, y, camera.width);
     Rgb sum = Rgb::Zero();
@@ -620,8 +644,7 @@ Image VolumePathTracer::Render(int camera_index, int light_index, const RenderOp
       const double px = x + sampler.Next(), py = y + sampler.Next();
       sum += TracePath(pinhole.center(), pinhole.Direction(px, py), light, options, &sampler, rays);
     }
-    sum /= options.spp;
-    for (int c = 0; c < 3; ++c) image.at(x, y, c) = static_cast<float>(sum[c]);
+    image[size_t(y) * camera.width + x] = sum / options.spp;
   };
   std::vector<uint64_t> tile_rays;
   ForEachPixelInTiles(camera, options, trace_pixel, &tile_rays, nullptr);
@@ -629,16 +652,16 @@ Image VolumePathTracer::Render(int camera_index, int light_index, const RenderOp
   return image;
 }
 
-void VolumePathTracer::RenderGradient(int camera_index, int light_index, const Image& adjoint,
+void VolumePathTracer::RenderGradient(int camera_index, int light_index,
+                                      const std::vector<Rgb>& adjoint,
                                       const ParameterLayout& layout,
                                       const RenderOptions& options_in,
                                       const GradientPassOptions& gradient_options,
                                       std::vector<double>* gradient, RenderStats* stats) const {
   const RenderOptions options = Resolve(options_in);
   const Camera& camera = scene_.cameras[camera_index];
-  CHECK_EQ(adjoint.width, camera.width) << "adjoint image and camera resolution differ";
-  CHECK_EQ(adjoint.height, camera.height) << "adjoint image and camera resolution differ";
-  CHECK_GE(adjoint.channels, 3);
+  CHECK_EQ(adjoint.size(), size_t(camera.width) * camera.height)
+      << "adjoint image and camera resolution differ";
   CHECK_EQ(static_cast<int>(gradient->size()), layout.size());
   const PinholeCamera pinhole(camera);
   const PointLight& light = scene_.lights[light_index];
@@ -655,7 +678,7 @@ void VolumePathTracer::RenderGradient(int camera_index, int light_index, const I
   std::vector<std::vector<std::pair<int, double>>> tile_gradients(num_tiles);
 
   auto trace_pixel = [&](int x, int y, uint64_t* rays) {
-    Rgb w(adjoint.at(x, y, 0), adjoint.at(x, y, 1), adjoint.at(x, y, 2));
+    const Rgb& w = adjoint[size_t(y) * camera.width + x];
     if ((w == 0).all()) return;  // nothing to differentiate: skip the pixel's paths
     GradientSink sink;
     sink.adjoint = w / options.spp;

@@ -52,10 +52,14 @@ class VolumePathTracer : public Renderer {
   Image Render(int camera_index, int light_index, const RenderOptions& options,
                RenderStats* stats = nullptr) const override;
 
+  // The image pass in double precision: radiance per pixel, row-major.
+  std::vector<Rgb> RenderRadiance(int camera_index, int light_index, const RenderOptions& options,
+                                  RenderStats* stats = nullptr) const;
+
   // Gradient pass: adds Σ_p adjoint_p · ∂C_p/∂x to *gradient (physical parameters in the
-  // order of `layout`, which must be LayoutOf(scene)). `adjoint` is a 3-channel image at the
-  // camera's resolution, e.g. 2 (C − Cref) / M on valid pixels and 0 elsewhere.
-  void RenderGradient(int camera_index, int light_index, const Image& adjoint,
+  // order of `layout`, which must be LayoutOf(scene)). `adjoint` has one RGB per pixel of the
+  // camera (row-major), e.g. 2 (C − Cref) / M on valid pixels and 0 elsewhere.
+  void RenderGradient(int camera_index, int light_index, const std::vector<Rgb>& adjoint,
                       const ParameterLayout& layout, const RenderOptions& options,
                       const GradientPassOptions& gradient_options, std::vector<double>* gradient,
                       RenderStats* stats = nullptr) const;

@@ -1,1 +1,5 @@
-# solver/: the Ceres problem, Adam and ivory_solve (issue 5).
+ivory_module(solver ivory_render ivory_data ivory_model Ceres::ceres)
+if(EXISTS ${CMAKE_CURRENT_SOURCE_DIR}/solve_main.cc)
+  add_executable(ivory_solve solve_main.cc)
+  target_link_libraries(ivory_solve PRIVATE ivory_solver gflags glog::glog)
+endif()

@@ -1,0 +1,41 @@
+// One Ceres residual block per photo (ARCHITECTURE.md §6): r_i = sqrt(ρ_i) with Jacobian
+// ∂ρ_i/∂u / (2 r_i), so that ½ Σ r_i² = ½ ρ and Jᵀr = ½ ∂ρ/∂u exactly, with O(P) memory per
+// photo whatever the image size. The parameter blocks are the layout's blocks, in order.
+#ifndef IVORY_SOLVER_PHOTO_COST_FUNCTION_H_
+#define IVORY_SOLVER_PHOTO_COST_FUNCTION_H_
+
+#include <ceres/ceres.h>
+
+#include "solver/scene_evaluator.h"
+
+namespace ivory {
+
+class PhotoCostFunction : public ceres::DynamicCostFunction {
+ public:
+  PhotoCostFunction(SceneEvaluator* evaluator, int photo);
+
+  bool Evaluate(double const* const* parameters, double* residuals,
+                double** jacobians) const override;
+
+ private:
+  SceneEvaluator* evaluator_;
+  int photo_;
+};
+
+// Deforms the dentin meshes (and sets every medium) once per evaluation point, before Ceres
+// evaluates the residual blocks: `u` is the Problem's parameter storage.
+class SceneUpdateCallback : public ceres::EvaluationCallback {
+ public:
+  SceneUpdateCallback(SceneEvaluator* evaluator, const double* u) : evaluator_(evaluator), u_(u) {}
+  void PrepareForEvaluation(bool evaluate_jacobians, bool new_evaluation_point) override {
+    if (new_evaluation_point) evaluator_->SetUnconstrained(u_);
+  }
+
+ private:
+  SceneEvaluator* evaluator_;
+  const double* u_;
+};
+
+}  // namespace ivory
+
+#endif  // IVORY_SOLVER_PHOTO_COST_FUNCTION_H_

@@ -1,0 +1,69 @@
+// The loss of ARCHITECTURE.md §6 and its gradient, photo by photo: ρ_i = (1/M) Σ_valid Σ_c
+// (C − Cref)², rendered with the image pass (seed A), differentiated by the gradient pass
+// (seed B, adjoint 2 (C − Cref)/M). Owns a working copy of the scene whose parameters follow
+// the optimiser's unconstrained variables u.
+#ifndef IVORY_SOLVER_SCENE_EVALUATOR_H_
+#define IVORY_SOLVER_SCENE_EVALUATOR_H_
+
+#include <memory>
+#include <mutex>
+#include <vector>
+
+#include "data/scene.h"
+#include "data/scene_parameters.h"
+#include "model/parameter_layout.h"
+#include "render/volume_path_tracer.h"
+
+namespace ivory {
+
+struct SceneEvaluatorOptions {
+  RenderOptions render;  // image pass: spp, seed, threads, fixed_proposal, ...
+  int gradient_spp = 0;  // gradient pass samples per pixel; 0: render.spp
+  // The gradient pass reuses the image pass's samples (biased; for tests only).
+  bool reuse_image_samples = false;
+};
+
+struct PhotoEvaluation {
+  double loss = 0;                 // ρ_i
+  std::vector<double> gradient_u;  // ∂ρ_i/∂u when requested
+  std::vector<Rgb> rendered;       // C^A, when requested
+  RenderStats image_stats, gradient_stats;
+};
+
+class SceneEvaluator {
+ public:
+  // `scene` must have its photos loaded (Photo::image).
+  SceneEvaluator(Scene scene, const SceneEvaluatorOptions& options);
+
+  const ParameterLayout& layout() const { return layout_; }
+  const Scene& scene() const { return *scene_; }
+  int num_photos() const { return static_cast<int>(scene_->images.size()); }
+  const SceneEvaluatorOptions& options() const { return options_; }
+
+  // M: valid pixel-channels of the given photos (the normaliser of ρ).
+  double CountValid(const std::vector<int>& photos) const;
+  void set_normaliser(double m) { normaliser_ = m; }
+  double normaliser() const { return normaliser_; }
+  // Seed of the image pass (the gradient pass uses an independent stream of the same seed).
+  void set_seed(uint64_t seed) { options_.render.seed = seed; }
+
+  // Current unconstrained variables, and setting them (the scene's media and surfaces follow;
+  // dentin meshes are deformed and refit only when their weights change). Not thread-safe.
+  std::vector<double> Unconstrained() const;
+  void SetUnconstrained(const double* u);
+
+  // ρ_i at the current parameters; with `gradient`, also ∂ρ_i/∂u.
+  PhotoEvaluation EvaluatePhoto(int photo, bool gradient, bool keep_render = false) const;
+
+ private:
+  SceneEvaluatorOptions options_;
+  std::unique_ptr<Scene> scene_;  // stable address: the tracer refers to it
+  ParameterLayout layout_;
+  std::unique_ptr<VolumePathTracer> tracer_;
+  std::vector<double> u_;
+  double normaliser_ = 1;
+};
+
+}  // namespace ivory
+
+#endif  // IVORY_SOLVER_SCENE_EVALUATOR_H_
