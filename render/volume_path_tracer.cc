@@ -327,7 +327,7 @@ Rgb VolumePathTracer::TracePath(const Eigen::Vector3d& camera_origin,
                                 const Eigen::Vector3d& camera_direction,
                                 const PointLight& light, const RenderOptions& options,
                                 PathSampler* sampler, uint64_t* rays, GradientSink* sink,
-                                const ParameterLayout* layout) const {
+                                const ParameterLayout* layout, AlbedoPowerTally* tally) const {
   Rgb radiance = Rgb::Zero();
   Rgb weight = Rgb::Ones();
   MediumState state;
@@ -335,6 +335,7 @@ Rgb VolumePathTracer::TracePath(const Eigen::Vector3d& camera_origin,
   Eigen::Vector3d dir = camera_direction;
   int last_geometry = -1, last_triangle = -1;
   int depth = 0;
+  int volume_vertices = 0;  // for the albedo-power tally
   const bool fixed = options.fixed_proposal;
   // Scores of the path so far (S_k) and of the current light connection (s_k^NEE).
   PathScore path_score, nee_score;
@@ -347,6 +348,7 @@ Rgb VolumePathTracer::TracePath(const Eigen::Vector3d& camera_origin,
   // Adds L_k to the radiance and, in the gradient pass, L_k (S_k + s_k^NEE) to the sink.
   auto contribute = [&](const Rgb& contribution) {
     radiance += contribution;
+    if (tally) tally->Add(volume_vertices, contribution);
     if (sink) {
       sink->Deposit(contribution, path_score);
       sink->Deposit(contribution, nee_score);
@@ -392,6 +394,7 @@ Rgb VolumePathTracer::TracePath(const Eigen::Vector3d& camera_origin,
                                  : (sigma * tr).mean();
         const ScatteringVertex v = MakeScatteringVertex(region, origin + t * dir);
         weight *= v.albedo * sigma * tr / pdf;
+        ++volume_vertices;
         Eigen::Vector3d dl_dc = Eigen::Vector3d::Zero();
         if (path) {
           dl_dc = BlendWeightGradient(v);
@@ -698,6 +701,32 @@ void VolumePathTracer::RenderGradient(int camera_index, int light_index,
     for (const auto& [index, value] : tile) (*gradient)[index] += value;
   }
   FillStats(start, uint64_t(camera.width) * camera.height * options.spp, tile_rays, stats);
+}
+
+std::vector<std::vector<Rgb>> VolumePathTracer::RenderAlbedoPowers(
+    int camera_index, int light_index, int max_order, const RenderOptions& options_in) const {
+  const RenderOptions options = Resolve(options_in);
+  const Camera& camera = scene_.cameras[camera_index];
+  const PinholeCamera pinhole(camera);
+  const PointLight& light = scene_.lights[light_index];
+  std::vector<std::vector<Rgb>> bins(size_t(camera.width) * camera.height,
+                                     std::vector<Rgb>(max_order + 1, Rgb::Zero()));
+  auto trace_pixel = [&](int x, int y, uint64_t* rays) {
+    AlbedoPowerTally tally;
+    tally.bins.assign(max_order + 1, Rgb::Zero());
+    const uint64_t key = PixelKey(camera_index, light_index, x, y, camera.width);
+    for (int s = 0; s < options.spp; ++s) {
+      PathSampler sampler(options.seed, SamplingPass::kImage, key, s);
+      const double px = x + sampler.Next(), py = y + sampler.Next();
+      TracePath(pinhole.center(), pinhole.Direction(px, py), light, options, &sampler, rays,
+                nullptr, nullptr, &tally);
+    }
+    for (Rgb& b : tally.bins) b /= options.spp;
+    bins[size_t(y) * camera.width + x] = std::move(tally.bins);
+  };
+  std::vector<uint64_t> tile_rays;
+  ForEachPixelInTiles(camera, options, trace_pixel, &tile_rays, nullptr);
+  return bins;
 }
 
 Eigen::MatrixXd VolumePathTracer::RenderJacobian(int camera_index, int light_index,

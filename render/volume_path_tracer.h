@@ -39,6 +39,17 @@ struct ScatteringVertex {
 double BlendWeight(double q, double s);
 double BlendWeightDerivative(double q, double s);  // dl/dq
 
+// Contributions of a path binned by the number k of volume scattering vertices before (and
+// including) the light connection. With every tooth medium at albedo 1, the image at a common
+// albedo α is Σ_k bin_k α^k exactly (each volume vertex scales the path by α): the grid search
+// of paper §7 renders once per (density, anisotropy) and evaluates every albedo from the bins.
+struct AlbedoPowerTally {
+  std::vector<Rgb> bins;  // bins[k], k = 0 .. max_order (longer paths fold into max_order)
+  void Add(int k, const Rgb& contribution) {
+    bins[std::min<int>(k, static_cast<int>(bins.size()) - 1)] += contribution;
+  }
+};
+
 struct GradientPassOptions {
   // Use the image pass's random numbers (a biased gradient: for the bias test, and for
   // derivative tests of one fixed-seed estimator). Default: an independent stream.
@@ -73,7 +84,13 @@ class VolumePathTracer : public Renderer {
   Rgb TracePath(const Eigen::Vector3d& origin, const Eigen::Vector3d& direction,
                 const PointLight& light, const RenderOptions& options, PathSampler* sampler,
                 uint64_t* rays, GradientSink* sink = nullptr,
-                const ParameterLayout* layout = nullptr) const;
+                const ParameterLayout* layout = nullptr, AlbedoPowerTally* tally = nullptr) const;
+
+  // Per pixel (row-major), the contributions binned by volume-vertex count (AlbedoPowerTally),
+  // averaged over the samples: bins[pixel][k]. The image at albedo 1 is their sum.
+  std::vector<std::vector<Rgb>> RenderAlbedoPowers(int camera_index, int light_index,
+                                                   int max_order,
+                                                   const RenderOptions& options) const;
 
   // Transmittance, boundary factors included, from p towards `dir` over `distance`, starting
   // inside the surfaces of `state`. Zero when a diffuse surface blocks the segment. A segment
