@@ -1,0 +1,124 @@
+// ivory_synth: writes a complete synthetic capture (scene-format.md, "The programs"): meshes,
+// masks, scene.json (literature starting point), truth.json (ground truth) and the photos
+// rendered from the truth. World frame and truth perturbation: data/synthetic_capture.h.
+#include <gflags/gflags.h>
+#include <glog/logging.h>
+
+#include <chrono>
+#include <cstdio>
+#include <string>
+
+#include "data/file_util.h"
+#include "data/image.h"
+#include "data/synthetic_capture.h"
+#include "render/renderer.h"
+
+DEFINE_string(out, "",
+              "Output folder (created): scene.json, truth.json, meshes/, masks/, photos/.");
+DEFINE_int32(teeth, 1, "1: one maxillary central incisor before a grey backdrop; 14: upper jaw.");
+DEFINE_int32(cameras, 3, "Cameras: 1 (center), 2 (+left), 3 (+right).");
+DEFINE_int32(lights, 54, "Point lights on the frontal hemisphere, 1 m away.");
+DEFINE_int32(width, 128, "Image width, pixels.");
+DEFINE_int32(height, 96, "Image height, pixels.");
+DEFINE_int32(spp, 64, "Samples per pixel of the photos (also the scenes' render.spp).");
+DEFINE_uint64(seed, 1, "Seed of the truth perturbation, the renders and the noise.");
+DEFINE_int32(max_depth, 64, "Scattering vertices per path.");
+DEFINE_int32(threads, 0, "Render threads (0: every core). Photos do not depend on it.");
+DEFINE_bool(photos, true, "Render the photos (false: geometry, masks and JSON only).");
+DEFINE_bool(noise, false, "Add Poisson-Gaussian sensor noise to the photos.");
+DEFINE_double(noise_gain, 1000.0, "Photo-electrons per unit of linear pixel value (--noise).");
+DEFINE_double(noise_read, 0.002, "Read-noise standard deviation, linear units (--noise).");
+DEFINE_int32(tooth_rings, 48, "Rings per tooth surface (axial mesh resolution).");
+DEFINE_int32(tooth_segments, 48, "Vertices per ring (even).");
+DEFINE_double(camera_distance, 280.0, "Camera distance from the teeth, mm.");
+DEFINE_double(side_angle, 27.5, "Azimuth of the left/right cameras, degrees.");
+DEFINE_double(light_distance, 1000.0, "Light distance from the teeth, mm.");
+DEFINE_double(light_intensity, 0.0,
+              "Radiant intensity per channel (0: ~0.4 linear radiance on a lit tooth).");
+
+namespace ivory {
+namespace {
+
+int Fail(const std::string& message) {
+  std::fprintf(stderr, "ivory_synth: %s\n", message.c_str());
+  return 2;
+}
+
+// Per-image render seed: distinct images get independent sample streams, so the Monte Carlo
+// noise of two photos of one camera is not correlated.
+uint64_t ImageSeed(uint64_t seed, size_t image) {
+  const uint64_t s = seed * 0x9E3779B97F4A7C15ULL + 2 * image + 1;
+  return s == 0 ? 1 : s;  // 0 would mean "the scene's seed"
+}
+
+int Main() {
+  if (FLAGS_out.empty()) return Fail("--out is required");
+  SyntheticCaptureOptions o;
+  o.teeth = FLAGS_teeth;
+  o.cameras = FLAGS_cameras;
+  o.lights = FLAGS_lights;
+  o.width = FLAGS_width;
+  o.height = FLAGS_height;
+  o.spp = FLAGS_spp;
+  o.seed = FLAGS_seed;
+  o.max_depth = FLAGS_max_depth;
+  o.tooth_rings = FLAGS_tooth_rings;
+  o.tooth_segments = FLAGS_tooth_segments;
+  o.camera_distance = FLAGS_camera_distance;
+  o.camera_side_angle_deg = FLAGS_side_angle;
+  o.light_distance = FLAGS_light_distance;
+  o.light_intensity = FLAGS_light_intensity;
+  if (FLAGS_noise && !(FLAGS_noise_gain > 0 && FLAGS_noise_read >= 0)) {
+    return Fail("--noise_gain must be > 0 and --noise_read >= 0");
+  }
+
+  const auto start = std::chrono::steady_clock::now();
+  auto elapsed = [&] {
+    return std::chrono::duration<double>(std::chrono::steady_clock::now() - start).count();
+  };
+  Scene capture, truth;
+  std::string error;
+  if (!BuildSyntheticCapture(o, &capture, &truth, &error)) return Fail(error);
+  std::unique_ptr<Renderer> renderer;
+  if (FLAGS_photos) {
+    // Before writing anything: a scene the renderer refuses leaves no partial capture.
+    renderer = Renderer::Create(truth, &error);
+    if (!renderer) return Fail("cannot render the truth: " + error);
+  }
+  if (!WriteSyntheticCapture(FLAGS_out, capture, truth, &error)) return Fail(error);
+  std::fprintf(stderr,
+               "ivory_synth: wrote the geometry, masks, scene.json and truth.json to %s "
+               "(%.1f s)\n",
+               FLAGS_out.c_str(), elapsed());
+  if (!FLAGS_photos) return 0;
+
+  const size_t total = truth.images.size();
+  for (size_t i = 0; i < total; ++i) {
+    const Photo& photo = truth.images[i];
+    RenderOptions ro;
+    ro.spp = FLAGS_spp;
+    ro.max_depth = FLAGS_max_depth;
+    ro.seed = ImageSeed(FLAGS_seed, i);
+    ro.threads = FLAGS_threads;
+    Image image = renderer->Render(photo.camera_index, photo.light_index, ro);
+    if (FLAGS_noise) {
+      AddSensorNoise(&image, FLAGS_noise_gain, FLAGS_noise_read, ImageSeed(~FLAGS_seed, i));
+    }
+    if (!WriteExr(ResolvePath(FLAGS_out, photo.file), image, &error)) return Fail(error);
+    std::fprintf(stderr, "\rivory_synth: %zu/%zu photos, %.1f s elapsed", i + 1, total, elapsed());
+  }
+  std::fprintf(stderr, "\n");
+  return 0;
+}
+
+}  // namespace
+}  // namespace ivory
+
+int main(int argc, char** argv) {
+  gflags::SetUsageMessage(
+      "ivory_synth --out=DIR [--teeth=1|14] [--cameras=3] [--lights=54] [--width=W --height=H] "
+      "[--spp=N] [--seed=S]: writes a synthetic capture with ground truth.");
+  gflags::ParseCommandLineFlags(&argc, &argv, true);
+  google::InitGoogleLogging(argv[0]);
+  return ivory::Main();
+}
