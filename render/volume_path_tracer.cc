@@ -329,7 +329,15 @@ Rgb VolumePathTracer::TracePath(const Eigen::Vector3d& camera_origin,
                                 PathSampler* sampler, uint64_t* rays, GradientSink* sink,
                                 const ParameterLayout* layout, AlbedoPowerTally* tally) const {
   Rgb radiance = Rgb::Zero();
+  // Spectral MIS at the level of the whole path (the one-sample balance heuristic over the
+  // channel that drives every chromatic sampling decision, as in pbrt-v4's volumetric path
+  // tracer): `weight` is f / p_hero, `pdf_ratio` holds p_c / p_hero for every channel c, and a
+  // contribution is weighted by f / ((1/3) Σc p_c). Mixing channels per event instead
+  // (p(t) = (1/3) Σc σc e^{−σc t} at every flight) multiplies per-event ratios of up to 3 along
+  // long paths in chromatic media, and renders dominated by fireflies.
   Rgb weight = Rgb::Ones();
+  Rgb pdf_ratio = Rgb::Ones();
+  const int hero = std::min(2, static_cast<int>(3 * sampler->Next()));
   MediumState state;
   Eigen::Vector3d origin = camera_origin;
   Eigen::Vector3d dir = camera_direction;
@@ -346,6 +354,7 @@ Rgb VolumePathTracer::TracePath(const Eigen::Vector3d& camera_origin,
   double carried_flight = -1;
 
   // Adds L_k to the radiance and, in the gradient pass, L_k (S_k + s_k^NEE) to the sink.
+  auto mis_weight = [&]() -> Rgb { return weight / pdf_ratio.mean(); };
   auto contribute = [&](const Rgb& contribution) {
     radiance += contribution;
     if (tally) tally->Add(volume_vertices, contribution);
@@ -363,7 +372,7 @@ Rgb VolumePathTracer::TracePath(const Eigen::Vector3d& camera_origin,
   // proposal mode keeps every path (its weights must not decide the path).
   auto survive_roulette = [&]() {
     if (fixed || depth < options.roulette_depth) return true;
-    const double q = std::min(1.0, weight.maxCoeff());
+    const double q = std::min(1.0, mis_weight().maxCoeff());
     if (sampler->Next() >= q) return false;
     weight /= q;
     return true;
@@ -376,24 +385,23 @@ Rgb VolumePathTracer::TracePath(const Eigen::Vector3d& camera_origin,
     const bool found = NextHit(origin, dir, kInfinity, last_geometry, last_triangle, &hit, rays);
     const double t_surface = found ? hit.t : kInfinity;
 
-    // ---- Free flight: spectral MIS over channels, p(t) = (1/3) Σc σc e^{−σc t}.
+    // ---- Free flight: the hero channel's σ e^{−σ t} (path-level spectral MIS, above).
     if (region.kind != RegionKind::kAir) {
       const Rgb sigma = SigmaT(region);
+      const double sigma_sample = fixed ? options.proposal_sigma_t : sigma[hero];
       double t;
       if (fixed && carried_flight >= 0) {
         t = carried_flight;
       } else {
-        const int channel = std::min(2, static_cast<int>(3 * sampler->Next()));
-        const double sigma_sample = fixed ? options.proposal_sigma_t : sigma[channel];
         t = -std::log1p(-sampler->Next()) / sigma_sample;
       }
       carried_flight = -1;
       if (t < t_surface) {
         const Rgb tr = (-sigma * t).exp();
-        const double pdf = fixed ? options.proposal_sigma_t * std::exp(-options.proposal_sigma_t * t)
-                                 : (sigma * tr).mean();
+        const double pdf = sigma_sample * std::exp(-sigma_sample * t);
         const ScatteringVertex v = MakeScatteringVertex(region, origin + t * dir);
         weight *= v.albedo * sigma * tr / pdf;
+        if (!fixed) pdf_ratio *= sigma * tr / pdf;
         ++volume_vertices;
         Eigen::Vector3d dl_dc = Eigen::Vector3d::Zero();
         if (path) {
@@ -413,11 +421,11 @@ Rgb VolumePathTracer::TracePath(const Eigen::Vector3d& camera_origin,
         }
         const Rgb fp = EvalTwoLobe(v.phase, mu_l);
         const Rgb tl = ShadowTransmittance(v.position, wl, r, state, rays, -1, -1, nee, layout);
-        contribute(weight * fp * tl * light.intensity / (r * r));
+        contribute(mis_weight() * fp * tl * light.intensity / (r * r));
 
         if (++depth >= options.max_depth) break;
-        // ---- Phase sampling: channel uniformly, then its two-lobe HG (or isotropic).
-        const double u0 = sampler->Next(), u1 = sampler->Next();
+        // ---- Phase sampling: the hero channel's two-lobe HG (or isotropic).
+        const double u0 = (hero + 0.5) / 3.0, u1 = sampler->Next();
         const double u2 = sampler->Next(), u3 = sampler->Next();
         Eigen::Vector3d next_dir;
         if (fixed) {
@@ -425,7 +433,8 @@ Rgb VolumePathTracer::TracePath(const Eigen::Vector3d& camera_origin,
           weight *= EvalTwoLobe(v.phase, dir.dot(next_dir)) / kIsotropicPdf;
         } else {
           const PhaseSample ps = SampleTwoLobe(v.phase, dir, u0, u1, u2, u3);
-          weight *= ps.value / ps.pdf;
+          weight *= ps.value / ps.value[hero];
+          pdf_ratio *= ps.value / ps.value[hero];
           next_dir = ps.direction;
         }
         if (path) ScorePhase(v, dl_dc, dir.dot(next_dir), *layout, path);
@@ -436,7 +445,9 @@ Rgb VolumePathTracer::TracePath(const Eigen::Vector3d& camera_origin,
         continue;
       }
       const Rgb tr = (-sigma * t_surface).exp();
-      weight *= fixed ? tr / std::exp(-options.proposal_sigma_t * t_surface) : tr / tr.mean();
+      const double p_pass = std::exp(-sigma_sample * t_surface);
+      weight *= tr / p_pass;
+      if (!fixed) pdf_ratio *= tr / p_pass;
       if (path) ScoreSegment(region, t_surface, *layout, path);
       if (fixed) carried_flight = t - t_surface;
     }
@@ -466,7 +477,7 @@ Rgb VolumePathTracer::TracePath(const Eigen::Vector3d& camera_origin,
         }
         const Rgb tl = ShadowTransmittance(hit.position, wl, r, state, rays, hit.geometry,
                                            hit.triangle, nee, layout);
-        contribute(weight * albedo / kPi * cos_l * tl * light.intensity / (r * r));
+        contribute(mis_weight() * albedo / kPi * cos_l * tl * light.intensity / (r * r));
       }
       if (++depth >= options.max_depth) break;
       const double u0 = sampler->Next(), u1 = sampler->Next();
@@ -512,7 +523,7 @@ Rgb VolumePathTracer::TracePath(const Eigen::Vector3d& camera_origin,
                          (4 * cos_o * cos_l);
         const Rgb tl =
             ShadowTransmittance(hit.position, wl, r, state, rays, hit.geometry, hit.triangle);
-        radiance += weight * f * cos_l * tl * light.intensity / (r * r);
+        radiance += mis_weight() * f * cos_l * tl * light.intensity / (r * r);
       }
       if (sampler->Next() < fresnel) {
         // Sample h ∝ D(h) (n·h); reflect; weight F(wo·h)/F · G |wo·h| / (|n·wo| |n·h|).
