@@ -74,6 +74,7 @@ PhotoEvaluation SceneEvaluator::EvaluatePhoto(int index, bool gradient, bool kee
     tracer_->RenderGradient(photo.camera_index, photo.light_index, adjoint, layout_,
                             grad_options, gopts, &physical, &result.gradient_stats);
     result.gradient_u = ChainToUnconstrained(physical, u_, layout_);
+    result.gradient_physical = std::move(physical);
   }
   if (keep_render) result.rendered = rendered;
   return result;

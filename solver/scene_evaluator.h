@@ -25,7 +25,8 @@ struct SceneEvaluatorOptions {
 
 struct PhotoEvaluation {
   double loss = 0;                 // ρ_i
-  std::vector<double> gradient_u;  // ∂ρ_i/∂u when requested
+  std::vector<double> gradient_u;         // ∂ρ_i/∂u when requested
+  std::vector<double> gradient_physical;  // ∂ρ_i/∂x (physical values) when requested
   std::vector<Rgb> rendered;       // C^A, when requested
   RenderStats image_stats, gradient_stats;
 };

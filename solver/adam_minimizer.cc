@@ -1,0 +1,93 @@
+#include "solver/adam_minimizer.h"
+
+#include <glog/logging.h>
+
+#include <algorithm>
+#include <cmath>
+#include <numeric>
+
+#include "render/path_sampler.h"
+
+namespace ivory {
+
+AdamMinimizer::AdamMinimizer(ceres::Problem* problem, std::vector<double*> blocks,
+                             std::vector<ceres::ResidualBlockId> residuals,
+                             const AdamOptions& options)
+    : problem_(problem), blocks_(std::move(blocks)), residuals_(std::move(residuals)),
+      options_(options) {
+  for (double* b : blocks_) {
+    sizes_.push_back(problem_->ParameterBlockSize(b));
+    num_scalars_ += sizes_.back();
+  }
+  CHECK(options_.scale.empty() || static_cast<int>(options_.scale.size()) == num_scalars_)
+      << "AdamOptions::scale must have one entry per free scalar";
+}
+
+std::vector<ceres::ResidualBlockId> AdamMinimizer::DrawBatch(int iteration) const {
+  const int n = static_cast<int>(residuals_.size());
+  if (options_.minibatch <= 0 || options_.minibatch >= n) return residuals_;
+  // A deterministic shuffle keyed by (seed, iteration): resumed runs draw the same batches.
+  std::vector<int> order(n);
+  std::iota(order.begin(), order.end(), 0);
+  uint64_t state = MixBits(options_.seed ^ MixBits(static_cast<uint64_t>(iteration) + 1));
+  for (int i = n - 1; i > 0; --i) {
+    state = MixBits(state);
+    std::swap(order[i], order[state % (i + 1)]);
+  }
+  std::vector<ceres::ResidualBlockId> batch;
+  for (int i = 0; i < options_.minibatch; ++i) batch.push_back(residuals_[order[i]]);
+  return batch;
+}
+
+void AdamMinimizer::Minimize(AdamState* state) {
+  if (state->m.empty()) state->m.assign(num_scalars_, 0.0);
+  if (state->v.empty()) state->v.assign(num_scalars_, 0.0);
+  CHECK_EQ(static_cast<int>(state->m.size()), num_scalars_);
+  while (state->iteration < options_.max_iterations) {
+    const int t = state->iteration;
+    if (before_evaluation) before_evaluation(t);
+    const std::vector<ceres::ResidualBlockId> batch = DrawBatch(t);
+    ceres::Problem::EvaluateOptions eval;
+    eval.parameter_blocks = blocks_;
+    eval.residual_blocks = batch;
+    eval.apply_loss_function = true;
+    eval.num_threads = 1;
+    double cost = 0;
+    std::vector<double> gradient;
+    const bool ok = problem_->Evaluate(eval, &cost, nullptr, &gradient, nullptr);
+    // The batch estimates the full sum: scale it up.
+    const double batch_scale = static_cast<double>(residuals_.size()) / batch.size();
+    AdamIteration info;
+    info.iteration = t;
+    info.cost = cost * batch_scale;
+    bool finite = ok && std::isfinite(cost) && static_cast<int>(gradient.size()) == num_scalars_;
+    double norm2 = 0;
+    for (double g : gradient) {
+      finite = finite && std::isfinite(g);
+      norm2 += g * g;
+    }
+    info.gradient_norm = std::sqrt(norm2) * batch_scale;
+    info.skipped = !finite;
+    if (finite) {
+      const double lr = options_.learning_rate * std::pow(options_.decay, t);
+      const double b1t = 1 - std::pow(options_.beta1, t + 1);
+      const double b2t = 1 - std::pow(options_.beta2, t + 1);
+      int i = 0;
+      for (size_t b = 0; b < blocks_.size(); ++b) {
+        for (int k = 0; k < sizes_[b]; ++k, ++i) {
+          const double g = gradient[i] * batch_scale;
+          state->m[i] = options_.beta1 * state->m[i] + (1 - options_.beta1) * g;
+          state->v[i] = options_.beta2 * state->v[i] + (1 - options_.beta2) * g * g;
+          const double m_hat = state->m[i] / b1t;
+          const double v_hat = state->v[i] / b2t;
+          const double scale = options_.scale.empty() ? 1.0 : options_.scale[i];
+          blocks_[b][k] -= lr * scale * m_hat / (std::sqrt(v_hat) + options_.epsilon);
+        }
+      }
+    }
+    state->iteration = t + 1;
+    if (after_step && !after_step(info, *state)) return;
+  }
+}
+
+}  // namespace ivory

@@ -1,0 +1,74 @@
+// Adam (Kingma & Ba 2015) on a ceres::Problem, through Problem::Evaluate: gradients of the
+// Problem's cost ½ Σ r² at the values stored in its parameter blocks. Stochastic by design:
+// before each step a hook lets the caller draw fresh Monte Carlo seeds; an optional minibatch
+// evaluates a deterministic random subset of the residual blocks (one per photo).
+#ifndef IVORY_SOLVER_ADAM_MINIMIZER_H_
+#define IVORY_SOLVER_ADAM_MINIMIZER_H_
+
+#include <ceres/ceres.h>
+
+#include <cstdint>
+#include <functional>
+#include <vector>
+
+namespace ivory {
+
+struct AdamOptions {
+  int max_iterations = 100;
+  double learning_rate = 0.05;  // step in the unconstrained variables
+  double beta1 = 0.9;
+  double beta2 = 0.999;
+  double epsilon = 1e-8;
+  // Learning rate at iteration t: learning_rate * decay^t * scale of the scalar.
+  double decay = 1.0;
+  // Per-scalar multiplier of the learning rate (per-group rates), in the order of the free
+  // blocks' scalars; empty: 1 for all.
+  std::vector<double> scale;
+  int minibatch = 0;  // residual blocks per step; 0: all
+  uint64_t seed = 1;  // of the minibatch draws
+};
+
+// Everything that determines the rest of a run: resuming from it continues bit for bit.
+struct AdamState {
+  int iteration = 0;  // steps taken
+  std::vector<double> m, v;
+};
+
+struct AdamIteration {
+  int iteration = 0;      // index of this step (0-based)
+  double cost = 0;        // ½ Σ r² over the evaluated blocks, scaled to all blocks
+  double gradient_norm = 0;
+  bool skipped = false;   // non-finite cost or gradient: no step taken
+};
+
+class AdamMinimizer {
+ public:
+  // `blocks`: the free parameter blocks (their storage is updated in place); `residuals`: the
+  // residual blocks that make up the loss.
+  AdamMinimizer(ceres::Problem* problem, std::vector<double*> blocks,
+                std::vector<ceres::ResidualBlockId> residuals, const AdamOptions& options);
+
+  // Hooks: before each evaluation (e.g. to draw fresh seeds); after each step (return false to
+  // stop, e.g. on SIGTERM after a checkpoint).
+  std::function<void(int iteration)> before_evaluation;
+  std::function<bool(const AdamIteration&, const AdamState&)> after_step;
+
+  // Runs until options.max_iterations steps have been taken in total (counting `state`'s).
+  void Minimize(AdamState* state);
+
+  int num_free_scalars() const { return num_scalars_; }
+
+ private:
+  std::vector<ceres::ResidualBlockId> DrawBatch(int iteration) const;
+
+  ceres::Problem* problem_;
+  std::vector<double*> blocks_;
+  std::vector<int> sizes_;
+  std::vector<ceres::ResidualBlockId> residuals_;
+  AdamOptions options_;
+  int num_scalars_ = 0;
+};
+
+}  // namespace ivory
+
+#endif  // IVORY_SOLVER_ADAM_MINIMIZER_H_

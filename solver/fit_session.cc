@@ -1,0 +1,362 @@
+#include "solver/fit_session.h"
+
+#include <glog/logging.h>
+
+#include <csignal>
+#include <cmath>
+#include <cstdio>
+#include <fstream>
+#include <limits>
+#include <sstream>
+
+#include "data/file_util.h"
+#include "data/scene_parameters.h"
+#include "render/progress_bar.h"
+
+namespace ivory {
+
+std::atomic<bool> g_stop_requested{false};
+
+namespace {
+
+constexpr double kNaN = std::numeric_limits<double>::quiet_NaN();
+
+extern "C" void HandleStopSignal(int) { g_stop_requested.store(true); }
+
+std::string FormatLoss(double v) {
+  char buf[32];
+  std::snprintf(buf, sizeof(buf), "%.4e", v);
+  return buf;
+}
+
+}  // namespace
+
+void InstallStopHandlers() {
+  std::signal(SIGINT, HandleStopSignal);
+  std::signal(SIGTERM, HandleStopSignal);
+}
+
+FitSession::FitSession(const Scene& original, SceneEvaluator* evaluator,
+                       std::vector<int> training, std::vector<int> holdout,
+                       const FitOptions& options)
+    : original_(original), evaluator_(evaluator), training_(std::move(training)),
+      holdout_(std::move(holdout)), options_(options) {
+  evaluator_->set_normaliser(std::max(1.0, evaluator_->CountValid(training_)));
+  holdout_normaliser_ = std::max(1.0, evaluator_->CountValid(holdout_));
+  base_seed_ = evaluator_->options().render.seed == 0 ? evaluator_->scene().render.seed
+                                                      : evaluator_->options().render.seed;
+  initial_physical_ = ToPhysical(evaluator_->Unconstrained(), evaluator_->layout());
+  state_.optimizer = options_.optimizer;
+  state_.u = evaluator_->Unconstrained();
+}
+
+double FitSession::Elapsed() const {
+  return seconds_at_start_ +
+         std::chrono::duration<double>(std::chrono::steady_clock::now() - start_).count();
+}
+
+std::vector<double> FitSession::final_physical() const {
+  return ToPhysical(state_.u, evaluator_->layout());
+}
+
+std::vector<bool> FitSession::FreeMaskOfAllStages() const {
+  const ParameterLayout& layout = evaluator_->layout();
+  std::vector<bool> mask(layout.size(), false);
+  for (const FitStage& stage : options_.schedule) {
+    for (const ParameterBlock& b : layout.blocks()) {
+      if (!stage.groups.Fits(b.name)) continue;
+      for (int i = 0; i < b.size; ++i) mask[b.offset + i] = true;
+    }
+  }
+  return mask;
+}
+
+double FitSession::HoldoutLoss() {
+  if (holdout_.empty()) return kNaN;
+  const uint64_t seed = evaluator_->options().render.seed;
+  evaluator_->set_seed(base_seed_);
+  double sum = 0;
+  for (int i : holdout_) sum += evaluator_->EvaluatePhoto(i, false).loss;
+  evaluator_->set_seed(seed);
+  return sum * evaluator_->normaliser() / holdout_normaliser_;
+}
+
+void FitSession::Record(int stage, double train_loss, bool evaluate_holdout) {
+  ConvergenceRow row;
+  row.iteration = state_.iteration;
+  row.seconds = Elapsed();
+  row.stage = stage;
+  row.train_loss = train_loss;
+  row.holdout_loss = evaluate_holdout ? HoldoutLoss() : kNaN;
+  row.physical = ToPhysical(evaluator_->Unconstrained(), evaluator_->layout());
+  rows_.push_back(std::move(row));
+}
+
+bool FitSession::WriteConvergenceCsv(std::string* error) const {
+  std::ostringstream out;
+  out.precision(17);
+  const ParameterLayout& layout = evaluator_->layout();
+  out << "iteration,seconds,stage,train_loss,holdout_loss";
+  for (int i = 0; i < layout.size(); ++i) out << "," << layout.name(i);
+  out << "\n";
+  for (const ConvergenceRow& r : rows_) {
+    out << r.iteration << "," << r.seconds << "," << r.stage << "," << r.train_loss << ",";
+    if (std::isfinite(r.holdout_loss)) out << r.holdout_loss;
+    for (double v : r.physical) out << "," << v;
+    out << "\n";
+  }
+  return WriteFileAtomic(options_.out_dir + "/convergence.csv", out.str(), error);
+}
+
+bool FitSession::LoadConvergenceCsv(std::string* error) {
+  std::ifstream in(options_.out_dir + "/convergence.csv");
+  if (!in) return true;  // nothing logged yet
+  std::string line;
+  std::getline(in, line);  // header
+  while (std::getline(in, line)) {
+    std::stringstream ss(line);
+    std::string cell;
+    std::vector<std::string> cells;
+    while (std::getline(ss, cell, ',')) cells.push_back(cell);
+    if (line.back() == ',') cells.push_back("");
+    if (cells.size() < 5) continue;
+    ConvergenceRow r;
+    r.iteration = std::stoi(cells[0]);
+    if (r.iteration >= state_.iteration) break;  // logged after the checkpoint: redone
+    r.seconds = std::stod(cells[1]);
+    r.stage = std::stoi(cells[2]);
+    r.train_loss = std::stod(cells[3]);
+    r.holdout_loss = cells[4].empty() ? kNaN : std::stod(cells[4]);
+    for (size_t i = 5; i < cells.size(); ++i) r.physical.push_back(std::stod(cells[i]));
+    rows_.push_back(std::move(r));
+  }
+  return true;
+}
+
+bool FitSession::Checkpoint(std::string* error) {
+  state_.u = evaluator_->Unconstrained();
+  state_.seconds = Elapsed();
+  const std::vector<double> x = ToPhysical(state_.u, evaluator_->layout());
+  if (!WriteFitScene(options_.out_dir, original_, evaluator_->layout(), x, error)) return false;
+  if (!WriteSolverState(options_.out_dir + "/solver_state.json", state_, error)) return false;
+  last_checkpoint_iteration_ = state_.iteration;
+  return WriteConvergenceCsv(error);
+}
+
+std::vector<double> FitSession::LearningRateScales(const std::vector<double*>& free) const {
+  std::vector<double> scales;
+  const ParameterLayout& layout = evaluator_->layout();
+  for (const ParameterBlock& b : layout.blocks()) {
+    const double* p = problem_->u().data() + b.offset;
+    if (std::find(free.begin(), free.end(), p) == free.end()) continue;
+    double s = 1.0;
+    if (b.name.find(".dentin_weights") != std::string::npos) s = options_.lr_scale_shape;
+    if (b.name.find(".surface") != std::string::npos) s = options_.lr_scale_surface;
+    scales.insert(scales.end(), b.size, s);
+  }
+  return scales;
+}
+
+bool FitSession::Run(bool* interrupted, std::string* error) {
+  *interrupted = false;
+  start_ = std::chrono::steady_clock::now();
+  if (!MakeDirectories(options_.out_dir, error)) return false;
+  if (options_.resume) {
+    const std::string path = options_.out_dir + "/solver_state.json";
+    if (!ReadSolverState(path, &state_, error)) return false;
+    if (state_.optimizer != options_.optimizer) {
+      *error = path + ": optimizer: the run to resume used '" + state_.optimizer +
+               "', not --optimizer=" + options_.optimizer;
+      return false;
+    }
+    if (static_cast<int>(state_.u.size()) != evaluator_->layout().size()) {
+      *error = path + ": u has " + std::to_string(state_.u.size()) + " values; the scene has " +
+               std::to_string(evaluator_->layout().size()) + " parameters";
+      return false;
+    }
+    seconds_at_start_ = state_.seconds;
+    if (!LoadConvergenceCsv(error)) return false;
+    LOG(INFO) << "resuming " << path << " at iteration " << state_.iteration << ", stage "
+              << state_.stage;
+  }
+  evaluator_->SetUnconstrained(state_.u.data());
+  problem_ = std::make_unique<PhotoProblem>(evaluator_, training_, state_.u);
+
+  for (int stage = state_.stage; stage < static_cast<int>(options_.schedule.size()); ++stage) {
+    if (stage != state_.stage) {
+      state_.stage = stage;
+      state_.stage_iteration = 0;
+      state_.adam = AdamState();
+    }
+    LOG(INFO) << "stage " << stage + 1 << "/" << options_.schedule.size() << ": fitting "
+              << options_.schedule[stage].groups.ToString() << " for "
+              << options_.schedule[stage].iterations << " iterations (" << options_.optimizer
+              << ")";
+    const bool ok = options_.optimizer == "adam" ? RunAdamStage(stage, interrupted, error)
+                                                 : RunLineSearchStage(stage, interrupted, error);
+    if (!ok) return false;
+    if (*interrupted) return Checkpoint(error);
+  }
+  // The final point, logged once.
+  evaluator_->set_seed(base_seed_);
+  evaluator_->SetUnconstrained(problem_->u().data());
+  double loss = 0;
+  for (int i : training_) loss += evaluator_->EvaluatePhoto(i, false).loss;
+  Record(static_cast<int>(options_.schedule.size()) - 1, loss, true);
+  return Checkpoint(error);
+}
+
+bool FitSession::RunAdamStage(int stage, bool* interrupted, std::string* error) {
+  const FitStage& fs = options_.schedule[stage];
+  const std::vector<double*> free = problem_->SetFitGroups(fs.groups);
+  AdamOptions adam = options_.adam;
+  adam.max_iterations = fs.iterations;
+  adam.seed = base_seed_ + 7919u * (stage + 1);
+  adam.scale = LearningRateScales(free);
+  AdamMinimizer minimizer(problem_->problem(), free, problem_->residuals(), adam);
+  ProgressBar bar("stage " + std::to_string(stage + 1) + " adam", fs.iterations);
+  double holdout = kNaN;
+  bool write_failed = false;
+  minimizer.before_evaluation = [&](int t) {
+    // Fresh Monte Carlo seeds every iteration: the gradient noise averages out.
+    evaluator_->SetUnconstrained(problem_->u().data());
+    const bool evaluate_holdout = options_.holdout_every > 0 && t % options_.holdout_every == 0;
+    holdout = evaluate_holdout ? HoldoutLoss() : kNaN;
+    evaluator_->set_seed(base_seed_ + 1000003u * (stage + 1) + 2u * t + 1u);
+  };
+  minimizer.after_step = [&](const AdamIteration& it, const AdamState& s) {
+    state_.adam = s;
+    state_.stage_iteration = s.iteration;
+    const double train = 2 * it.cost;  // cost = ½ Σ r² = ½ ρ
+    ConvergenceRow row;
+    row.iteration = state_.iteration;
+    row.seconds = Elapsed();
+    row.stage = stage;
+    row.train_loss = train;
+    row.holdout_loss = holdout;
+    // The parameters this step's loss was evaluated at (the Problem holds the stepped ones).
+    row.physical = ToPhysical(evaluator_->Unconstrained(), evaluator_->layout());
+    rows_.push_back(std::move(row));
+    ++state_.iteration;
+    if (it.skipped) {
+      LOG(WARNING) << "iteration " << it.iteration
+                   << ": non-finite loss or gradient; step skipped";
+    }
+    if (options_.progress) {
+      const double per_it = Elapsed() / std::max(1, state_.iteration);
+      bar.Update(s.iteration, "loss " + FormatLoss(train) +
+                                  (std::isfinite(holdout) ? " held-out " + FormatLoss(holdout) : "") +
+                                  " " + FormatLoss(per_it).substr(0, 6) + " s/it");
+    }
+    // The evaluator follows the stepped parameters so that checkpoints write them.
+    evaluator_->SetUnconstrained(problem_->u().data());
+    const bool stop = g_stop_requested.load();
+    if (stop || state_.iteration % options_.checkpoint_every == 0) {
+      if (!Checkpoint(error)) {
+        write_failed = true;
+        return false;
+      }
+    }
+    if (stop) {
+      *interrupted = true;
+      return false;
+    }
+    return true;
+  };
+  state_.adam.iteration = state_.stage_iteration;
+  minimizer.Minimize(&state_.adam);
+  if (options_.progress) std::fputc('\n', stderr);
+  return !write_failed;
+}
+
+namespace {
+
+class LineSearchCallback : public ceres::IterationCallback {
+ public:
+  explicit LineSearchCallback(std::function<bool(const ceres::IterationSummary&)> f)
+      : f_(std::move(f)) {}
+  ceres::CallbackReturnType operator()(const ceres::IterationSummary& s) override {
+    return f_(s) ? ceres::SOLVER_CONTINUE : ceres::SOLVER_TERMINATE_SUCCESSFULLY;
+  }
+
+ private:
+  std::function<bool(const ceres::IterationSummary&)> f_;
+};
+
+}  // namespace
+
+bool FitSession::RunLineSearchStage(int stage, bool* interrupted, std::string* error) {
+  const FitStage& fs = options_.schedule[stage];
+  problem_->SetFitGroups(fs.groups);
+  // Seeds frozen: the Monte Carlo loss is a deterministic function of u.
+  evaluator_->set_seed(base_seed_ + 1000003u * (stage + 1));
+  ceres::Solver::Options so;
+  so.minimizer_type = ceres::LINE_SEARCH;
+  if (options_.optimizer == "lbfgs") {
+    so.line_search_direction_type = ceres::LBFGS;
+  } else if (options_.optimizer == "bfgs") {
+    so.line_search_direction_type = ceres::BFGS;
+  } else {
+    so.line_search_direction_type = ceres::NONLINEAR_CONJUGATE_GRADIENT;
+  }
+  const int remaining = fs.iterations - state_.stage_iteration;
+  so.max_num_iterations = std::max(0, remaining);
+  so.num_threads = 1;  // the renderer parallelises each evaluation
+  so.update_state_every_iteration = true;
+  so.logging_type = ceres::SILENT;
+  so.minimizer_progress_to_stdout = false;
+  so.function_tolerance = 1e-10;
+  so.gradient_tolerance = 1e-14;
+  so.parameter_tolerance = 1e-12;
+  ProgressBar bar("stage " + std::to_string(stage + 1) + " " + options_.optimizer,
+                  std::max(1, remaining));
+  bool write_failed = false;
+  const uint64_t frozen_seed = evaluator_->options().render.seed;
+  LineSearchCallback callback([&](const ceres::IterationSummary& s) {
+    if (s.iteration == 0 && state_.stage_iteration > 0) return true;  // resumed start point
+    evaluator_->SetUnconstrained(problem_->u().data());
+    const bool evaluate_holdout =
+        options_.holdout_every > 0 && state_.iteration % options_.holdout_every == 0;
+    const double holdout = evaluate_holdout ? HoldoutLoss() : kNaN;
+    evaluator_->set_seed(frozen_seed);
+    ConvergenceRow row;
+    row.iteration = state_.iteration;
+    row.seconds = Elapsed();
+    row.stage = stage;
+    row.train_loss = 2 * s.cost;
+    row.holdout_loss = holdout;
+    row.physical = ToPhysical(problem_->u(), evaluator_->layout());
+    rows_.push_back(std::move(row));
+    if (s.iteration > 0) {
+      ++state_.iteration;
+      ++state_.stage_iteration;
+    }
+    if (options_.progress) {
+      bar.Update(std::min(s.iteration, remaining),
+                 "loss " + FormatLoss(2 * s.cost) +
+                     (std::isfinite(holdout) ? " held-out " + FormatLoss(holdout) : "") +
+                     " step " + FormatLoss(s.step_size));
+    }
+    const bool stop = g_stop_requested.load();
+    if (stop || (s.iteration > 0 && state_.iteration % options_.checkpoint_every == 0)) {
+      if (!Checkpoint(error)) {
+        write_failed = true;
+        return false;
+      }
+    }
+    if (stop) {
+      *interrupted = true;
+      return false;
+    }
+    return true;
+  });
+  so.callbacks.push_back(&callback);
+  ceres::Solver::Summary summary;
+  if (remaining > 0) ceres::Solve(so, problem_->problem(), &summary);
+  if (options_.progress) std::fputc('\n', stderr);
+  evaluator_->SetUnconstrained(problem_->u().data());
+  LOG(INFO) << "ceres: " << summary.BriefReport();
+  return !write_failed;
+}
+
+}  // namespace ivory

@@ -1,0 +1,97 @@
+// A whole fit: the stage schedule (paper Fig. 9), Adam or Ceres line search on one
+// PhotoProblem, the shared convergence log, checkpoints, resume, and SIGINT/SIGTERM.
+#ifndef IVORY_SOLVER_FIT_SESSION_H_
+#define IVORY_SOLVER_FIT_SESSION_H_
+
+#include <atomic>
+#include <chrono>
+#include <memory>
+#include <string>
+#include <vector>
+
+#include "solver/adam_minimizer.h"
+#include "solver/checkpoint.h"
+#include "solver/photo_problem.h"
+#include "solver/scene_evaluator.h"
+
+namespace ivory {
+
+struct FitStage {
+  FitGroups groups;
+  int iterations = 0;
+};
+
+struct FitOptions {
+  std::string optimizer = "adam";  // adam, lbfgs, ncg, bfgs
+  std::vector<FitStage> schedule;
+  AdamOptions adam;                // max_iterations is taken from each stage
+  // Per-group multipliers of Adam's learning rate (enamel, dentin, shape, surface, gums,
+  // diffuse), by the group of the parameter block.
+  double lr_scale_shape = 0.5;
+  double lr_scale_surface = 0.5;
+  int checkpoint_every = 5;        // iterations; also at the end and on a stop request
+  int holdout_every = 1;           // evaluate the held-out photos every N iterations
+  std::string out_dir;
+  bool resume = false;
+  bool progress = true;            // progress bar on stderr
+};
+
+struct ConvergenceRow {
+  int iteration = 0;
+  double seconds = 0;
+  int stage = 0;
+  double train_loss = 0;
+  double holdout_loss = 0;  // NaN when not evaluated
+  std::vector<double> physical;
+};
+
+// Set by the SIGINT/SIGTERM handler that InstallStopHandlers() installs; the session
+// checkpoints and returns at the end of the current iteration.
+extern std::atomic<bool> g_stop_requested;
+void InstallStopHandlers();
+
+class FitSession {
+ public:
+  // `original`: the scene as loaded (fit.json is written from it); `evaluator`: the working
+  // (possibly downsampled) capture; `training` and `holdout`: photo indices.
+  FitSession(const Scene& original, SceneEvaluator* evaluator, std::vector<int> training,
+             std::vector<int> holdout, const FitOptions& options);
+
+  // Runs (or resumes) the schedule. Returns false with *error on failure; *interrupted is set
+  // when a stop request ended the run early (after a checkpoint).
+  bool Run(bool* interrupted, std::string* error);
+
+  const std::vector<ConvergenceRow>& rows() const { return rows_; }
+  const std::vector<double>& initial_physical() const { return initial_physical_; }
+  std::vector<double> final_physical() const;
+  std::vector<bool> FreeMaskOfAllStages() const;
+  double HoldoutLoss();  // at the evaluator's current parameters and base seed
+
+ private:
+  bool RunAdamStage(int stage, bool* interrupted, std::string* error);
+  bool RunLineSearchStage(int stage, bool* interrupted, std::string* error);
+  void Record(int stage, double train_loss, bool evaluate_holdout);
+  bool Checkpoint(std::string* error);
+  bool WriteConvergenceCsv(std::string* error) const;
+  bool LoadConvergenceCsv(std::string* error);
+  double Elapsed() const;
+  std::vector<double> LearningRateScales(const std::vector<double*>& free) const;
+
+  const Scene& original_;
+  SceneEvaluator* evaluator_;
+  std::vector<int> training_, holdout_;
+  FitOptions options_;
+  std::unique_ptr<PhotoProblem> problem_;
+  SolverState state_;
+  std::vector<ConvergenceRow> rows_;
+  std::vector<double> initial_physical_;
+  double holdout_normaliser_ = 1;
+  double seconds_at_start_ = 0;  // from a resumed state
+  std::chrono::steady_clock::time_point start_;
+  uint64_t base_seed_ = 1;
+  int last_checkpoint_iteration_ = -1;
+};
+
+}  // namespace ivory
+
+#endif  // IVORY_SOLVER_FIT_SESSION_H_

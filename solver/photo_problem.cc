@@ -1,0 +1,105 @@
+#include "solver/photo_problem.h"
+
+#include <sstream>
+
+namespace ivory {
+
+bool FitGroups::Parse(const std::string& list, FitGroups* g, std::string* error) {
+  FitGroups out;
+  out.enamel = out.dentin = out.shape = out.surface = out.gums = out.diffuse = false;
+  std::stringstream ss(list);
+  std::string item;
+  while (std::getline(ss, item, ',')) {
+    if (item == "enamel") out.enamel = true;
+    else if (item == "dentin") out.dentin = true;
+    else if (item == "shape") out.shape = true;
+    else if (item == "surface") out.surface = true;
+    else if (item == "gums") out.gums = true;
+    else if (item == "diffuse") out.diffuse = true;
+    else if (!item.empty()) {
+      *error = "--fit: unknown group '" + item +
+               "' (groups: enamel, dentin, shape, surface, gums, diffuse)";
+      return false;
+    }
+  }
+  *g = out;
+  return true;
+}
+
+std::string FitGroups::ToString() const {
+  std::string s;
+  auto add = [&s](bool on, const char* name) {
+    if (!on) return;
+    if (!s.empty()) s += ",";
+    s += name;
+  };
+  add(enamel, "enamel");
+  add(dentin, "dentin");
+  add(shape, "shape");
+  add(surface, "surface");
+  add(gums, "gums");
+  add(diffuse, "diffuse");
+  return s;
+}
+
+bool FitGroups::Fits(const std::string& name) const {
+  auto ends_with = [&name](const std::string& suffix) {
+    return name.size() >= suffix.size() &&
+           name.compare(name.size() - suffix.size(), suffix.size(), suffix) == 0;
+  };
+  if (name.rfind("gums", 0) == 0) return ends_with(".medium") ? gums : surface && gums;
+  if (name.rfind("diffuse", 0) == 0) return diffuse;
+  if (ends_with(".enamel")) return enamel;
+  if (ends_with(".dentin")) return dentin;
+  if (ends_with(".dentin_weights")) return shape;
+  if (ends_with(".surface")) return surface;
+  return false;
+}
+
+PhotoProblem::PhotoProblem(SceneEvaluator* evaluator, const std::vector<int>& training,
+                           const std::vector<double>& u)
+    : evaluator_(evaluator), u_(u) {
+  callback_ = std::make_unique<SceneUpdateCallback>(evaluator_, u_.data());
+  ceres::Problem::Options options;
+  options.evaluation_callback = callback_.get();
+  options.cost_function_ownership = ceres::TAKE_OWNERSHIP;
+  problem_ = std::make_unique<ceres::Problem>(options);
+  const auto& blocks = evaluator_->layout().blocks();
+  std::vector<double*> pointers;
+  for (const ParameterBlock& b : blocks) {
+    pointers.push_back(u_.data() + b.offset);
+    problem_->AddParameterBlock(pointers.back(), b.size);
+  }
+  for (int photo : training) {
+    residuals_.push_back(problem_->AddResidualBlock(new PhotoCostFunction(evaluator_, photo),
+                                                    nullptr, pointers));
+  }
+  free_blocks_.assign(blocks.size(), true);
+}
+
+std::vector<double*> PhotoProblem::SetFitGroups(const FitGroups& groups) {
+  std::vector<double*> free;
+  const auto& blocks = evaluator_->layout().blocks();
+  for (size_t b = 0; b < blocks.size(); ++b) {
+    double* p = u_.data() + blocks[b].offset;
+    free_blocks_[b] = groups.Fits(blocks[b].name);
+    if (free_blocks_[b]) {
+      problem_->SetParameterBlockVariable(p);
+      free.push_back(p);
+    } else {
+      problem_->SetParameterBlockConstant(p);
+    }
+  }
+  return free;
+}
+
+std::vector<bool> PhotoProblem::FreeMask() const {
+  std::vector<bool> mask(evaluator_->layout().size(), false);
+  const auto& blocks = evaluator_->layout().blocks();
+  for (size_t b = 0; b < blocks.size(); ++b) {
+    for (int i = 0; i < blocks[b].size; ++i) mask[blocks[b].offset + i] = free_blocks_[b];
+  }
+  return mask;
+}
+
+}  // namespace ivory
