@@ -62,6 +62,8 @@ class EmbreeScene {
   void SetDentinWeights(int tooth, const Eigen::Vector3d& weights);
 
   int num_geometries() const { return static_cast<int>(geometries_.size()); }
+  // The committed Embree scene, for benchmarks of Embree's raw ray rate.
+  RTCScene handle() const { return scene_; }
   const GeometryInfo& info(int geometry) const { return geometries_[geometry].info; }
   int enamel_geometry(int tooth) const { return tooth_enamel_geometry_[tooth]; }
   int dentin_geometry(int tooth) const { return tooth_dentin_geometry_[tooth]; }
