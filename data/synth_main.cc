@@ -11,6 +11,7 @@
 #include "data/file_util.h"
 #include "data/image.h"
 #include "data/synthetic_capture.h"
+#include "render/progress_bar.h"
 #include "render/renderer.h"
 
 DEFINE_string(out, "",
@@ -93,6 +94,7 @@ int Main() {
   if (!FLAGS_photos) return 0;
 
   const size_t total = truth.images.size();
+  ProgressBar bar("ivory_synth: photos", static_cast<long>(total));
   for (size_t i = 0; i < total; ++i) {
     const Photo& photo = truth.images[i];
     RenderOptions ro;
@@ -105,9 +107,8 @@ int Main() {
       AddSensorNoise(&image, FLAGS_noise_gain, FLAGS_noise_read, ImageSeed(~FLAGS_seed, i));
     }
     if (!WriteExr(ResolvePath(FLAGS_out, photo.file), image, &error)) return Fail(error);
-    std::fprintf(stderr, "\rivory_synth: %zu/%zu photos, %.1f s elapsed", i + 1, total, elapsed());
+    bar.Update(static_cast<long>(i + 1));
   }
-  std::fprintf(stderr, "\n");
   return 0;
 }
 
