@@ -63,10 +63,8 @@ std::vector<bool> FitSession::FreeMaskOfAllStages() const {
   const ParameterLayout& layout = evaluator_->layout();
   std::vector<bool> mask(layout.size(), false);
   for (const FitStage& stage : options_.schedule) {
-    for (const ParameterBlock& b : layout.blocks()) {
-      if (!stage.groups.Fits(b.name)) continue;
-      for (int i = 0; i < b.size; ++i) mask[b.offset + i] = true;
-    }
+    const std::vector<bool> m = PhotoProblem::FreeMask(layout, stage.groups);
+    for (int i = 0; i < layout.size(); ++i) mask[i] = mask[i] || m[i];
   }
   return mask;
 }
@@ -143,16 +141,19 @@ bool FitSession::Checkpoint(std::string* error) {
   return WriteConvergenceCsv(error);
 }
 
-std::vector<double> FitSession::LearningRateScales(const std::vector<double*>& free) const {
+std::vector<double> FitSession::LearningRateScales(const std::vector<double*>& free,
+                                                   const FitGroups& groups) const {
   std::vector<double> scales;
   const ParameterLayout& layout = evaluator_->layout();
+  const std::vector<bool> mask = PhotoProblem::FreeMask(layout, groups);
   for (const ParameterBlock& b : layout.blocks()) {
     const double* p = problem_->u().data() + b.offset;
     if (std::find(free.begin(), free.end(), p) == free.end()) continue;
     double s = 1.0;
     if (b.name.find(".dentin_weights") != std::string::npos) s = options_.lr_scale_shape;
     if (b.name.find(".surface") != std::string::npos) s = options_.lr_scale_surface;
-    scales.insert(scales.end(), b.size, s);
+    // A zero step holds what is not fitted inside a free block (the phase functions).
+    for (int i = 0; i < b.size; ++i) scales.push_back(mask[b.offset + i] ? s : 0.0);
   }
   return scales;
 }
@@ -208,11 +209,11 @@ bool FitSession::Run(bool* interrupted, std::string* error) {
 
 bool FitSession::RunAdamStage(int stage, bool* interrupted, std::string* error) {
   const FitStage& fs = options_.schedule[stage];
-  const std::vector<double*> free = problem_->SetFitGroups(fs.groups);
+  const std::vector<double*> free = problem_->SetFitGroups(fs.groups, false);
   AdamOptions adam = options_.adam;
   adam.max_iterations = fs.iterations;
   adam.seed = base_seed_ + 7919u * (stage + 1);
-  adam.scale = LearningRateScales(free);
+  adam.scale = LearningRateScales(free, fs.groups);
   AdamMinimizer minimizer(problem_->problem(), free, problem_->residuals(), adam);
   ProgressBar bar("stage " + std::to_string(stage + 1) + " adam", fs.iterations);
   double holdout = kNaN;
@@ -287,7 +288,7 @@ class LineSearchCallback : public ceres::IterationCallback {
 
 bool FitSession::RunLineSearchStage(int stage, bool* interrupted, std::string* error) {
   const FitStage& fs = options_.schedule[stage];
-  problem_->SetFitGroups(fs.groups);
+  problem_->SetFitGroups(fs.groups, true);
   // Seeds frozen: the Monte Carlo loss is a deterministic function of u.
   evaluator_->set_seed(base_seed_ + 1000003u * (stage + 1));
   ceres::Solver::Options so;

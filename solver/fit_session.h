@@ -75,7 +75,8 @@ class FitSession {
   bool WriteConvergenceCsv(std::string* error) const;
   bool LoadConvergenceCsv(std::string* error);
   double Elapsed() const;
-  std::vector<double> LearningRateScales(const std::vector<double*>& free) const;
+  std::vector<double> LearningRateScales(const std::vector<double*>& free,
+                                         const FitGroups& groups) const;
 
   const Scene& original_;
   SceneEvaluator* evaluator_;

@@ -6,7 +6,7 @@ namespace ivory {
 
 bool FitGroups::Parse(const std::string& list, FitGroups* g, std::string* error) {
   FitGroups out;
-  out.enamel = out.dentin = out.shape = out.surface = out.gums = out.diffuse = false;
+  out.enamel = out.dentin = out.shape = out.surface = out.gums = out.diffuse = out.phase = false;
   std::stringstream ss(list);
   std::string item;
   while (std::getline(ss, item, ',')) {
@@ -16,9 +16,10 @@ bool FitGroups::Parse(const std::string& list, FitGroups* g, std::string* error)
     else if (item == "surface") out.surface = true;
     else if (item == "gums") out.gums = true;
     else if (item == "diffuse") out.diffuse = true;
+    else if (item == "phase") out.phase = true;
     else if (!item.empty()) {
       *error = "--fit: unknown group '" + item +
-               "' (groups: enamel, dentin, shape, surface, gums, diffuse)";
+               "' (groups: enamel, dentin, shape, surface, gums, diffuse, phase)";
       return false;
     }
   }
@@ -39,6 +40,7 @@ std::string FitGroups::ToString() const {
   add(surface, "surface");
   add(gums, "gums");
   add(diffuse, "diffuse");
+  add(phase, "phase");
   return s;
 }
 
@@ -74,30 +76,42 @@ PhotoProblem::PhotoProblem(SceneEvaluator* evaluator, const std::vector<int>& tr
     residuals_.push_back(problem_->AddResidualBlock(new PhotoCostFunction(evaluator_, photo),
                                                     nullptr, pointers));
   }
-  free_blocks_.assign(blocks.size(), true);
 }
 
-std::vector<double*> PhotoProblem::SetFitGroups(const FitGroups& groups) {
+std::vector<double*> PhotoProblem::SetFitGroups(const FitGroups& groups, bool phase_manifolds) {
   std::vector<double*> free;
-  const auto& blocks = evaluator_->layout().blocks();
+  const ParameterLayout& layout = evaluator_->layout();
+  const auto& blocks = layout.blocks();
   for (size_t b = 0; b < blocks.size(); ++b) {
     double* p = u_.data() + blocks[b].offset;
-    free_blocks_[b] = groups.Fits(blocks[b].name);
-    if (free_blocks_[b]) {
-      problem_->SetParameterBlockVariable(p);
-      free.push_back(p);
-    } else {
+    if (!groups.Fits(blocks[b].name)) {
       problem_->SetParameterBlockConstant(p);
+      continue;
+    }
+    problem_->SetParameterBlockVariable(p);
+    free.push_back(p);
+    if (!phase_manifolds || groups.phase) continue;
+    std::vector<int> constant;
+    for (int i = 0; i < blocks[b].size; ++i) {
+      const ParameterKind kind = layout.kind(blocks[b].offset + i);
+      if (kind == ParameterKind::kBeta || kind == ParameterKind::kG) constant.push_back(i);
+    }
+    if (!constant.empty()) {
+      problem_->SetManifold(p, new ceres::SubsetManifold(blocks[b].size, constant));
     }
   }
   return free;
 }
 
-std::vector<bool> PhotoProblem::FreeMask() const {
-  std::vector<bool> mask(evaluator_->layout().size(), false);
-  const auto& blocks = evaluator_->layout().blocks();
-  for (size_t b = 0; b < blocks.size(); ++b) {
-    for (int i = 0; i < blocks[b].size; ++i) mask[blocks[b].offset + i] = free_blocks_[b];
+std::vector<bool> PhotoProblem::FreeMask(const ParameterLayout& layout, const FitGroups& groups) {
+  std::vector<bool> mask(layout.size(), false);
+  for (const ParameterBlock& b : layout.blocks()) {
+    if (!groups.Fits(b.name)) continue;
+    for (int i = 0; i < b.size; ++i) {
+      const ParameterKind kind = layout.kind(b.offset + i);
+      const bool phase = kind == ParameterKind::kBeta || kind == ParameterKind::kG;
+      mask[b.offset + i] = groups.phase || !phase;
+    }
   }
   return mask;
 }

@@ -17,9 +17,11 @@
 namespace ivory {
 
 // Which parameter groups are fitted; names as in --fit: enamel, dentin, shape, surface, gums,
-// diffuse.
+// diffuse, and phase (the phase functions of the fitted media; without it β, g1, g2 stay at
+// their starting values).
 struct FitGroups {
   bool enamel = true, dentin = true, shape = true, surface = false, gums = false, diffuse = false;
+  bool phase = false;
   // Parses "enamel,dentin,shape"; false + error on an unknown name.
   static bool Parse(const std::string& list, FitGroups* groups, std::string* error);
   std::string ToString() const;
@@ -36,10 +38,13 @@ class PhotoProblem {
   std::vector<double>& u() { return u_; }
   const std::vector<ceres::ResidualBlockId>& residuals() const { return residuals_; }
 
-  // Holds every block outside `groups` constant; returns the free blocks' storage.
-  std::vector<double*> SetFitGroups(const FitGroups& groups);
-  // Per free scalar, whether it is free (layout order).
-  std::vector<bool> FreeMask() const;
+  // Holds every block outside `groups` constant; returns the free blocks' storage. With
+  // `phase_manifolds`, the phase scalars of free media are held by a ceres::SubsetManifold
+  // when groups.phase is off (for Ceres' solvers; Adam holds them with a zero step instead,
+  // since Problem::Evaluate reports gradients in the tangent space of a manifold).
+  std::vector<double*> SetFitGroups(const FitGroups& groups, bool phase_manifolds);
+  // Per scalar (layout order), whether it is fitted under `groups`.
+  static std::vector<bool> FreeMask(const ParameterLayout& layout, const FitGroups& groups);
 
  private:
   SceneEvaluator* evaluator_;
@@ -47,7 +52,6 @@ class PhotoProblem {
   std::unique_ptr<SceneUpdateCallback> callback_;
   std::unique_ptr<ceres::Problem> problem_;
   std::vector<ceres::ResidualBlockId> residuals_;
-  std::vector<bool> free_blocks_;
 };
 
 }  // namespace ivory
