@@ -1,0 +1,300 @@
+// ivory_solve: fits the appearance parameters of a capture to its photos.
+#include <gflags/gflags.h>
+#include <glog/logging.h>
+
+#include <cmath>
+#include <cstdio>
+#include <filesystem>
+#include <memory>
+#include <sstream>
+#include <string>
+#include <vector>
+
+#include "data/downsample.h"
+#include "data/file_util.h"
+#include "data/scene.h"
+#include "data/scene_parameters.h"
+#include "solver/convergence_plot.h"
+#include "solver/fit_report.h"
+#include "solver/fit_session.h"
+#include "solver/grid_search_init.h"
+#include "solver/scene_evaluator.h"
+#include "solver/side_by_side.h"
+#include "render/progress_bar.h"
+
+DEFINE_string(scene, "", "Capture to fit (ivory.scene/1 with photos), e.g. capture/scene.json.");
+DEFINE_string(out, "", "Output folder: fit.json, convergence.csv/.png, compare/*.png.");
+DEFINE_string(optimizer, "adam", "adam (ours, stochastic) or a Ceres line search: lbfgs, ncg, bfgs.");
+DEFINE_int32(iterations, 60, "Iterations in all (split over the stages with --staged).");
+DEFINE_int32(spp, 8, "Samples per pixel of the image pass.");
+DEFINE_int32(gradient_spp, 0, "Samples per pixel of the gradient pass (0: --spp).");
+DEFINE_uint64(seed, 0, "Base random seed (0: the scene's render.seed).");
+DEFINE_int32(threads, 0, "Render threads (0: every core). Results do not depend on it.");
+DEFINE_int32(max_depth, -1, "Scattering vertices per path (-1: the scene's render.max_depth).");
+DEFINE_string(holdout, "",
+              "Photos left out of the fit and reported as held-out error: comma-separated "
+              "camera:NAME, light:NAME or CAMERA:LIGHT items.");
+DEFINE_bool(resume, false, "Continue the run in --out from its solver_state.json.");
+DEFINE_string(dump_gradient, "",
+              "With --iterations=0: write the loss and its gradient with respect to every "
+              "physical parameter (nested like the scene file) to this JSON file, and exit.");
+DEFINE_int32(downsample, 1, "Fit at 1/K resolution (box-filtered photos and masks).");
+DEFINE_string(init, "literature",
+              "Starting point: 'literature' (the scene's parameters) or 'grid' (paper §7 grid "
+              "search of a homogeneous tooth).");
+DEFINE_int32(grid_points, 50000, "Points of the --init=grid search.");
+DEFINE_string(fit, "enamel,dentin,shape",
+              "Parameter groups to fit: enamel, dentin, shape, surface, gums, diffuse.");
+DEFINE_bool(staged, false,
+            "Paper Fig. 9 schedule: enamel only, then + dentin and shape, then + the rest of "
+            "--fit; --iterations split evenly.");
+DEFINE_double(learning_rate, 0.05, "Adam step size in the unconstrained variables.");
+DEFINE_double(lr_decay, 0.99, "Adam learning-rate decay per iteration.");
+DEFINE_int32(minibatch, 0, "Adam: photos per step (0: all training photos).");
+DEFINE_int32(checkpoint_every, 5, "Write fit.json and solver_state.json every N iterations.");
+DEFINE_int32(holdout_every, 1, "Evaluate the held-out photos every N iterations.");
+DEFINE_bool(compare, true, "Write compare/CAMERA_LIGHT.png (photo | fit | difference).");
+DEFINE_int32(compare_upscale, 0, "Upscale of the comparison images (0: automatic).");
+DEFINE_bool(progress, true, "Progress bar on stderr.");
+
+namespace ivory {
+namespace {
+
+constexpr int kExitBadInput = 2;
+constexpr int kExitInterrupted = 130;
+
+int Fail(int code, const std::string& message) {
+  std::fprintf(stderr, "ivory_solve: %s\n", message.c_str());
+  return code;
+}
+
+bool ParseHoldout(const Scene& scene, const std::string& spec, std::vector<bool>* held,
+                  std::string* error) {
+  held->assign(scene.images.size(), false);
+  std::stringstream ss(spec);
+  std::string item;
+  while (std::getline(ss, item, ',')) {
+    if (item.empty()) continue;
+    const size_t colon = item.find(':');
+    if (colon == std::string::npos) {
+      *error = "--holdout: '" + item + "' is not camera:NAME, light:NAME or CAMERA:LIGHT";
+      return false;
+    }
+    const std::string a = item.substr(0, colon), b = item.substr(colon + 1);
+    bool matched = false;
+    for (size_t i = 0; i < scene.images.size(); ++i) {
+      const Photo& p = scene.images[i];
+      const bool hit = (a == "camera" && p.camera == b) || (a == "light" && p.light == b) ||
+                       (p.camera == a && p.light == b);
+      if (hit) (*held)[i] = matched = true;
+    }
+    if (!matched) {
+      *error = "--holdout: '" + item + "' matches no photo of the scene";
+      return false;
+    }
+  }
+  return true;
+}
+
+std::vector<FitStage> MakeSchedule(const FitGroups& groups) {
+  if (!FLAGS_staged) return {{groups, FLAGS_iterations}};
+  FitGroups enamel = groups;
+  enamel.dentin = enamel.shape = enamel.surface = false;
+  FitGroups dentin = groups;
+  dentin.surface = false;
+  std::vector<FitStage> stages = {{enamel, 0}, {dentin, 0}, {groups, 0}};
+  const int n = static_cast<int>(stages.size());
+  for (int i = 0; i < n; ++i) stages[i].iterations = FLAGS_iterations / n + (i < FLAGS_iterations % n);
+  return stages;
+}
+
+int DumpGradient(SceneEvaluator* evaluator, const Scene& scene) {
+  const ParameterLayout& layout = evaluator->layout();
+  double loss = 0;
+  std::vector<double> gradient(layout.size(), 0.0);
+  for (int i = 0; i < evaluator->num_photos(); ++i) {
+    const PhotoEvaluation e = evaluator->EvaluatePhoto(i, true);
+    loss += e.loss;
+    for (int k = 0; k < layout.size(); ++k) gradient[k] += e.gradient_physical[k];
+  }
+  nlohmann::json out;
+  out["loss"] = loss;
+  out["gradient"] = NestedParameterJson(scene, layout, gradient);
+  std::string error;
+  if (!WriteFileAtomic(FLAGS_dump_gradient, out.dump(2) + "\n", &error)) return Fail(1, error);
+  std::printf("loss %.10g; gradient written to %s\n", loss, FLAGS_dump_gradient.c_str());
+  return 0;
+}
+
+int Main() {
+  if (FLAGS_scene.empty()) return Fail(kExitBadInput, "--scene is required (see --help)");
+  const bool dump = !FLAGS_dump_gradient.empty();
+  if (dump && FLAGS_iterations != 0) {
+    return Fail(kExitBadInput, "--dump_gradient needs --iterations=0");
+  }
+  if (!dump && FLAGS_out.empty()) return Fail(kExitBadInput, "--out is required (see --help)");
+  if (FLAGS_optimizer != "adam" && FLAGS_optimizer != "lbfgs" && FLAGS_optimizer != "ncg" &&
+      FLAGS_optimizer != "bfgs") {
+    return Fail(kExitBadInput, "--optimizer=" + FLAGS_optimizer + ": expected adam, lbfgs, ncg or bfgs");
+  }
+  if (FLAGS_init != "literature" && FLAGS_init != "grid") {
+    return Fail(kExitBadInput, "--init=" + FLAGS_init + ": expected literature or grid");
+  }
+  if (FLAGS_iterations < 0 || FLAGS_spp < 1 || FLAGS_gradient_spp < 0 || FLAGS_downsample < 1 ||
+      FLAGS_checkpoint_every < 1 || FLAGS_minibatch < 0 || FLAGS_learning_rate <= 0 ||
+      FLAGS_lr_decay <= 0 || FLAGS_lr_decay > 1) {
+    return Fail(kExitBadInput,
+                "out of range: need --iterations >= 0, --spp >= 1, --gradient_spp >= 0, "
+                "--downsample >= 1, --checkpoint_every >= 1, --minibatch >= 0, "
+                "--learning_rate > 0, 0 < --lr_decay <= 1");
+  }
+  std::string error;
+  FitGroups groups;
+  if (!FitGroups::Parse(FLAGS_fit, &groups, &error)) return Fail(kExitBadInput, error);
+
+  Scene scene;
+  if (!LoadScene(FLAGS_scene, SceneLoadOptions(), &scene, &error)) {
+    return Fail(kExitBadInput, error);
+  }
+  if (scene.images.empty()) return Fail(kExitBadInput, FLAGS_scene + ": images: no photos to fit");
+  for (const Photo& p : scene.images) {
+    if (p.image.pixels.empty()) {
+      return Fail(kExitBadInput, FLAGS_scene + ": images: photo '" + p.file + "' has no file");
+    }
+  }
+  std::vector<bool> held;
+  if (!ParseHoldout(scene, FLAGS_holdout, &held, &error)) return Fail(kExitBadInput, error);
+
+  Scene working;
+  if (!DownsampleScene(scene, FLAGS_downsample, &working, &error)) {
+    return Fail(kExitBadInput, "--downsample=" + std::to_string(FLAGS_downsample) + ": " + error);
+  }
+  if (FLAGS_init == "grid" && !FLAGS_resume) {
+    GridSearchOptions grid;
+    grid.total_points = FLAGS_grid_points;
+    grid.threads = FLAGS_threads;
+    std::unique_ptr<ProgressBar> bar;
+    grid.progress = [&](int done, int total) {
+      if (!FLAGS_progress) return;
+      if (!bar) bar = std::make_unique<ProgressBar>("grid search", total);
+      bar->Update(done);
+    };
+    GridSearchResult result;
+    if (!GridSearchInitialization(working, grid, &result, &error)) return Fail(1, error);
+    ApplyGridSearchResult(result, &working);
+    ApplyGridSearchResult(result, &scene);
+    LOG(INFO) << "grid search (" << result.points << " points, " << result.seconds
+              << " s): albedo " << result.albedo.transpose() << ", sigma_t "
+              << result.sigma_t.transpose() << ", g " << result.g.transpose();
+  }
+
+  SceneEvaluatorOptions eopts;
+  eopts.render.spp = FLAGS_spp;
+  eopts.render.seed = FLAGS_seed;
+  eopts.render.threads = FLAGS_threads;
+  eopts.render.max_depth = FLAGS_max_depth;
+  eopts.gradient_spp = FLAGS_gradient_spp;
+  SceneEvaluator evaluator(working, eopts);
+  if (dump) return DumpGradient(&evaluator, scene);
+
+  std::vector<int> training, holdout;
+  for (size_t i = 0; i < held.size(); ++i) (held[i] ? holdout : training).push_back(i);
+  if (training.empty()) return Fail(kExitBadInput, "--holdout leaves no photo to fit");
+
+  FitOptions fopts;
+  fopts.optimizer = FLAGS_optimizer;
+  fopts.schedule = MakeSchedule(groups);
+  fopts.adam.learning_rate = FLAGS_learning_rate;
+  fopts.adam.decay = FLAGS_lr_decay;
+  fopts.adam.minibatch = FLAGS_minibatch;
+  fopts.checkpoint_every = FLAGS_checkpoint_every;
+  fopts.holdout_every = FLAGS_holdout_every;
+  fopts.out_dir = FLAGS_out;
+  fopts.resume = FLAGS_resume;
+  fopts.progress = FLAGS_progress;
+  LOG(INFO) << FLAGS_scene << ": " << training.size() << " photos fitted, " << holdout.size()
+            << " held out, " << working.cameras[0].width << "x" << working.cameras[0].height
+            << " px (1/" << FLAGS_downsample << "), " << evaluator.layout().size()
+            << " parameters";
+
+  InstallStopHandlers();
+  FitSession session(scene, &evaluator, training, holdout, fopts);
+  bool interrupted = false;
+  if (!session.Run(&interrupted, &error)) return Fail(1, error);
+  if (interrupted) {
+    std::fprintf(stderr, "ivory_solve: stopped; %s/fit.json and solver_state.json hold the last "
+                         "iterate (continue with --resume)\n", FLAGS_out.c_str());
+    return kExitInterrupted;
+  }
+
+  // ---- What a person looks at.
+  ConvergenceSeries series;
+  series.label = FLAGS_optimizer;
+  for (const ConvergenceRow& r : session.rows()) {
+    series.iteration.push_back(r.iteration);
+    series.seconds.push_back(r.seconds);
+    series.train_loss.push_back(r.train_loss);
+    series.holdout_loss.push_back(r.holdout_loss);
+  }
+  if (!WriteConvergencePlot(FLAGS_out + "/convergence.png", {series}, &error)) {
+    return Fail(1, error);
+  }
+  if (FLAGS_compare) {
+    if (!MakeDirectories(FLAGS_out + "/compare", &error)) return Fail(1, error);
+    const int width = working.cameras[0].width;
+    const int upscale = FLAGS_compare_upscale > 0 ? FLAGS_compare_upscale
+                                                  : std::max(1, 256 / std::max(1, width));
+    for (int i = 0; i < evaluator.num_photos(); ++i) {
+      const Photo& p = evaluator.scene().images[i];
+      const PhotoEvaluation e = evaluator.EvaluatePhoto(i, false, true);
+      const std::string path = FLAGS_out + "/compare/" + p.camera + "_" + p.light + ".png";
+      if (!WriteSideBySide(path, p.image, e.rendered, p.mask, upscale, &error)) {
+        return Fail(1, error);
+      }
+    }
+  }
+  const ParameterLayout& layout = evaluator.layout();
+  std::vector<double> truth;
+  const std::string truth_path =
+      (std::filesystem::path(scene.base_dir) / "truth.json").string();
+  if (std::filesystem::exists(truth_path)) {
+    Scene truth_scene;
+    SceneLoadOptions lo;
+    lo.load_photos = false;
+    if (LoadScene(truth_path, lo, &truth_scene, &error) &&
+        LayoutOf(truth_scene).size() == layout.size()) {
+      truth = PackParameters(truth_scene, layout);
+    }
+  }
+  std::printf("%s", FormatFitReport(layout, session.initial_physical(), session.final_physical(),
+                                    truth.empty() ? nullptr : &truth,
+                                    session.FreeMaskOfAllStages())
+                        .c_str());
+  const ConvergenceRow& first = session.rows().front();
+  const ConvergenceRow& last = session.rows().back();
+  std::printf("training loss %.4e -> %.4e", first.train_loss, last.train_loss);
+  if (std::isfinite(last.holdout_loss)) {
+    std::printf("; held-out loss %.4e -> %.4e", first.holdout_loss, last.holdout_loss);
+  }
+  std::printf("; %d iterations in %.1f s\nwrote %s/fit.json, convergence.csv, convergence.png%s\n",
+              last.iteration, last.seconds, FLAGS_out.c_str(),
+              FLAGS_compare ? ", compare/*.png" : "");
+  return 0;
+}
+
+}  // namespace
+}  // namespace ivory
+
+int main(int argc, char** argv) {
+  gflags::SetUsageMessage(
+      "fits the appearance parameters of a capture to its photos.\n"
+      "  ivory_solve --scene=capture/scene.json --out=fit [--optimizer=adam|lbfgs|ncg|bfgs]\n"
+      "              [--iterations=N] [--spp=N] [--holdout=camera:right,light:L05] [--resume]\n"
+      "  ivory_solve --scene=capture/scene.json --iterations=0 --dump_gradient=grad.json\n"
+      "Writes OUT/fit.json (the scene with the fitted parameters), OUT/convergence.csv and .png,\n"
+      "OUT/compare/*.png, and a table of initial / final (/ true) parameters on stdout.");
+  gflags::ParseCommandLineFlags(&argc, &argv, true);
+  FLAGS_logtostderr = true;
+  google::InitGoogleLogging(argv[0]);
+  return ivory::Main();
+}

@@ -1,0 +1,184 @@
+// ivory_solve as a program: bad input exits 2 with a message, --dump_gradient, checkpoints that
+// resume bit for bit, and SIGTERM mid-solve leaving a valid fit.json.
+#include <gtest/gtest.h>
+#include <signal.h>
+#include <sys/wait.h>
+#include <unistd.h>
+
+#include <chrono>
+#include <cstdio>
+#include <cstdlib>
+#include <filesystem>
+#include <fstream>
+#include <sstream>
+#include <thread>
+
+#include <nlohmann/json.hpp>
+
+#include "data/file_util.h"
+#include "data/scene.h"
+#include "tests/test_util.h"
+
+namespace ivory {
+namespace {
+
+const std::string kBin = IVORY_BINARY_DIR;
+const std::string kSolve = kBin + "/solver/ivory_solve";
+const std::string kSynth = kBin + "/data/ivory_synth";
+
+struct Result {
+  int status;
+  std::string output;
+};
+
+Result RunCommand(const std::string& command) {
+  Result r;
+  FILE* pipe = popen((command + " 2>&1").c_str(), "r");
+  char buf[4096];
+  size_t n;
+  while ((n = fread(buf, 1, sizeof(buf), pipe)) > 0) r.output.append(buf, n);
+  const int status = pclose(pipe);
+  r.status = WIFEXITED(status) ? WEXITSTATUS(status) : -1;
+  return r;
+}
+
+// A tiny capture: one camera, three lights, 24x18 pixels, coarse meshes.
+class SolveCliTest : public ::testing::Test {
+ protected:
+  static void SetUpTestSuite() {
+    dir_ = new TempDir("solve-cli");
+    const Result r = RunCommand(kSynth + " --out=" + dir_->path() +
+                         "/capture --cameras=1 --lights=3 --width=24 --height=18 --spp=4 "
+                         "--tooth_rings=16 --tooth_segments=16 --max_depth=8");
+    ASSERT_EQ(r.status, 0) << r.output;
+  }
+  static void TearDownTestSuite() { delete dir_; }
+  static std::string Scene() { return dir_->path() + "/capture/scene.json"; }
+  static std::string Common() {
+    return " --scene=" + Scene() + " --spp=1 --max_depth=4 --progress=false --compare=false";
+  }
+  static TempDir* dir_;
+};
+TempDir* SolveCliTest::dir_ = nullptr;
+
+TEST_F(SolveCliTest, BadInputExitsTwoWithAMessage) {
+  const std::string out = " --out=" + dir_->path() + "/bad";
+  struct Case {
+    std::string args, expect;
+  } cases[] = {
+      {"", "--scene is required"},
+      {" --scene=" + dir_->path() + "/missing.json" + out, "missing.json"},
+      {Common() + out + " --optimizer=newton", "--optimizer=newton"},
+      {Common() + out + " --holdout=light:L99", "light:L99"},
+      {Common() + out + " --holdout=nonsense", "nonsense"},
+      {Common() + out + " --fit=enamel,teeth", "teeth"},
+      {Common() + out + " --downsample=0", "--downsample"},
+      {Common() + " --dump_gradient=" + dir_->path() + "/g.json", "--iterations=0"},
+  };
+  for (const Case& c : cases) {
+    const Result r = RunCommand(kSolve + c.args);
+    EXPECT_EQ(r.status, 2) << c.args << "\n" << r.output;
+    EXPECT_NE(r.output.find(c.expect), std::string::npos) << c.args << "\n" << r.output;
+  }
+  // A scene file with a typo in a key: the loader's message reaches the user.
+  std::string text, error;
+  ASSERT_TRUE(ReadFile(Scene(), &text, &error));
+  const size_t at = text.find("\"albedo\"");
+  ASSERT_NE(at, std::string::npos);
+  text.replace(at, 8, "\"albdo\"");
+  const std::string typo = dir_->path() + "/capture/typo.json";
+  ASSERT_TRUE(WriteFileAtomic(typo, text, &error));
+  const Result r = RunCommand(kSolve + " --scene=" + typo + out);
+  EXPECT_EQ(r.status, 2) << r.output;
+  EXPECT_NE(r.output.find("albdo"), std::string::npos) << r.output;
+  EXPECT_FALSE(std::filesystem::exists(dir_->path() + "/bad/fit.json"));
+}
+
+TEST_F(SolveCliTest, DumpGradientWritesLossAndNestedGradient) {
+  const std::string path = dir_->path() + "/gradient.json";
+  const Result r = RunCommand(kSolve + Common() + " --iterations=0 --dump_gradient=" + path);
+  ASSERT_EQ(r.status, 0) << r.output;
+  std::ifstream in(path);
+  const nlohmann::json j = nlohmann::json::parse(in);
+  EXPECT_GT(j.at("loss").get<double>(), 0);
+  const auto& tooth = j.at("gradient").at("teeth").at(0);
+  EXPECT_EQ(tooth.at("name"), "11");
+  double norm = 0;
+  for (const char* key : {"sigma_t", "albedo"}) {
+    for (double g : tooth.at("enamel").at(key).get<std::vector<double>>()) {
+      EXPECT_TRUE(std::isfinite(g));
+      norm += std::abs(g);
+    }
+  }
+  EXPECT_GT(norm, 0);
+  EXPECT_EQ(tooth.at("enamel").at("phase").at("g1").size(), 3u);
+  EXPECT_EQ(tooth.at("dentin_weights").size(), 3u);
+}
+
+std::vector<double> StateU(const std::string& dir) {
+  std::ifstream in(dir + "/solver_state.json");
+  return nlohmann::json::parse(in).at("u").get<std::vector<double>>();
+}
+
+TEST_F(SolveCliTest, ResumeContinuesBitForBit) {
+  const std::string a = dir_->path() + "/straight", b = dir_->path() + "/split";
+  const std::string args = Common() + " --optimizer=adam --minibatch=2 --checkpoint_every=2";
+  Result r = RunCommand(kSolve + args + " --out=" + a + " --iterations=6");
+  ASSERT_EQ(r.status, 0) << r.output;
+  r = RunCommand(kSolve + args + " --out=" + b + " --iterations=3");
+  ASSERT_EQ(r.status, 0) << r.output;
+  EXPECT_NE(StateU(a), StateU(b));
+  r = RunCommand(kSolve + args + " --out=" + b + " --iterations=6 --resume");
+  ASSERT_EQ(r.status, 0) << r.output;
+  EXPECT_EQ(StateU(a), StateU(b));
+  // The resumed log has one row per iteration, as the straight one.
+  auto rows = [](const std::string& dir) {
+    std::ifstream in(dir + "/convergence.csv");
+    int n = 0;
+    for (std::string line; std::getline(in, line);) ++n;
+    return n;
+  };
+  EXPECT_EQ(rows(a), rows(b));
+  // Resuming with another optimizer is refused.
+  r = RunCommand(kSolve + Common() + " --optimizer=lbfgs --out=" + b + " --iterations=8 --resume");
+  EXPECT_NE(r.status, 0);
+  EXPECT_NE(r.output.find("adam"), std::string::npos) << r.output;
+}
+
+TEST_F(SolveCliTest, SigtermLeavesAValidFit) {
+  const std::string out = dir_->path() + "/terminated";
+  const pid_t pid = fork();
+  ASSERT_GE(pid, 0);
+  if (pid == 0) {
+    const std::string scene = "--scene=" + Scene();
+    const std::string dir = "--out=" + out;
+    execl(kSolve.c_str(), kSolve.c_str(), scene.c_str(), dir.c_str(), "--iterations=100000",
+          "--spp=1", "--max_depth=4", "--checkpoint_every=1", "--progress=false",
+          static_cast<char*>(nullptr));
+    _exit(127);
+  }
+  const auto deadline = std::chrono::steady_clock::now() + std::chrono::seconds(60);
+  while (!std::filesystem::exists(out + "/solver_state.json") &&
+         std::chrono::steady_clock::now() < deadline) {
+    std::this_thread::sleep_for(std::chrono::milliseconds(50));
+  }
+  ASSERT_TRUE(std::filesystem::exists(out + "/solver_state.json"));
+  kill(pid, SIGTERM);
+  int status = 0;
+  waitpid(pid, &status, 0);
+  ASSERT_TRUE(WIFEXITED(status));
+  EXPECT_EQ(WEXITSTATUS(status), 130);
+  ivory::Scene fit;
+  std::string error;
+  SceneLoadOptions options;
+  options.load_photos = false;
+  EXPECT_TRUE(LoadScene(out + "/fit.json", options, &fit, &error)) << error;
+  // Nothing half-written is left behind.
+  for (const auto& entry : std::filesystem::directory_iterator(out)) {
+    EXPECT_EQ(entry.path().filename().string().find(".tmp."), std::string::npos)
+        << entry.path();
+  }
+}
+
+}  // namespace
+}  // namespace ivory
