@@ -1,0 +1,120 @@
+// Throughput of the image pass against Embree's own ceiling (ARCHITECTURE.md §8): the raw
+// incoherent rtcIntersect1 rate on the same geometry and thread count, and the image pass of the
+// volumetric path tracer in camera paths and Embree queries per second.
+//
+//   BM_EmbreeRaw/TEETH/THREADS   raw rtcIntersect1 rate ("rays/s")
+//   BM_ImagePass/TEETH/THREADS   RenderRadiance of camera "center", light 0 ("Mpaths/s",
+//                                "Mrays/s", "fraction_of_embree")
+//   BM_DentinPointQuery/TEETH    the blend's closest-point query to the dentin ("queries/s")
+// TEETH is 1 (single incisor + backdrop) or 14 (upper jaw + gums + cavity); THREADS is 1 and
+// every core. A summary table follows the benchmark output.
+#include <benchmark/benchmark.h>
+
+#include <chrono>
+#include <cstdio>
+#include <random>
+#include <vector>
+
+#include "bench/bench_scenes.h"
+
+namespace ivory {
+namespace bench {
+namespace {
+
+void SceneThreadArgs(benchmark::internal::Benchmark* b) {
+  for (int teeth : {1, 14}) {
+    for (int threads : ThreadCounts()) b->Args({teeth, threads});
+  }
+}
+
+void BM_EmbreeRaw(benchmark::State& state) {
+  const int teeth = static_cast<int>(state.range(0));
+  const int threads = static_cast<int>(state.range(1));
+  TraceRawBatch(teeth, threads);  // builds the scene and the rays outside the timed loop
+  RawBatch total;
+  for (auto _ : state) total.Merge(TraceRawBatch(teeth, threads));
+  state.counters["rays/s"] = total.RaysPerSecond();
+  state.counters["rays/cpu_s"] = total.RaysPerCpuSecond();
+  state.counters["hit_fraction"] = double(total.hits) / total.rays;
+  state.counters["cpu_ns/ray"] = total.cpu_seconds / total.rays * 1e9;
+  state.counters["cpu_util"] = total.cpu_seconds / (total.seconds * threads);
+}
+BENCHMARK(BM_EmbreeRaw)->Apply(SceneThreadArgs)->UseRealTime()->Unit(benchmark::kMillisecond);
+
+void BM_ImagePass(benchmark::State& state) {
+  RunImagePass(state, static_cast<int>(state.range(0)), static_cast<int>(state.range(1)));
+}
+BENCHMARK(BM_ImagePass)->Apply(SceneThreadArgs)->UseRealTime()->Unit(benchmark::kMillisecond);
+
+// The closest-point query of the sigmoid blend (EmbreeScene::ClosestDentinPoint, radius 8 s)
+// that the tracer runs at every scattering vertex inside a tooth; RenderStats::rays does not
+// count it. Points uniform in tooth 0's enamel bounding box, one thread.
+void BM_DentinPointQuery(benchmark::State& state) {
+  const int teeth = static_cast<int>(state.range(0));
+  const BenchScene& s = GetScene(teeth);
+  Eigen::AlignedBox3d box;
+  for (const Eigen::Vector3d& p : s.scene.teeth[0].enamel_mesh.positions) box.extend(p);
+  std::mt19937_64 rng(7);
+  std::uniform_real_distribution<double> u(0.0, 1.0);
+  std::vector<Eigen::Vector3d> points(4096);
+  for (Eigen::Vector3d& p : points) {
+    p = box.min() + box.sizes().cwiseProduct(Eigen::Vector3d(u(rng), u(rng), u(rng)));
+  }
+  const double radius = 8.0 * s.scene.render.blend_scale;
+  uint64_t queries = 0, found = 0;
+  double seconds = 0;
+  for (auto _ : state) {
+    const auto start = std::chrono::steady_clock::now();
+    for (const Eigen::Vector3d& p : points) {
+      DentinClosestPoint c;
+      found += s.tracer->embree().ClosestDentinPoint(0, p, radius, &c);
+    }
+    seconds += std::chrono::duration<double>(std::chrono::steady_clock::now() - start).count();
+    queries += points.size();
+  }
+  state.counters["queries/s"] = queries / seconds;
+  state.counters["found_fraction"] = double(found) / queries;
+}
+BENCHMARK(BM_DentinPointQuery)->Arg(1)->Arg(14)->UseRealTime()->Unit(benchmark::kMillisecond);
+
+void PrintSummary() {
+  std::printf(
+      "\nImage pass vs Embree's raw incoherent rtcIntersect1 (%dx%d, %d spp). The raw rate is "
+      "measured in each invocation of BM_ImagePass,\njust before and after its passes (same "
+      "scene, same threads); ratio = by wall time, ratio_cpu = by process CPU time. Medians over "
+      "n invocations.\n",
+      kWidth, kHeight, kSpp);
+  std::printf("%-6s %7s %3s %14s %14s %14s %14s %8s %10s\n", "teeth", "threads", "n",
+              "embree_Mrays/s", "embree_M/cpu_s", "image_Mpaths/s", "image_Mrays/s", "ratio",
+              "ratio_cpu");
+  for (const auto& [key, r] : Results()) {
+    const auto& [kind, teeth, threads] = key;
+    if (kind != "image") continue;
+    std::printf(
+        "%-6d %7d %3d %14.3f %14.3f %14.4f %14.3f %8.3f %10.3f\n", teeth, threads, r.invocations(),
+        r.MedianOf([](const PassTotals&, const RawBatch& e) { return e.RaysPerSecond() * 1e-6; }),
+        r.MedianOf(
+            [](const PassTotals&, const RawBatch& e) { return e.RaysPerCpuSecond() * 1e-6; }),
+        r.MedianOf([](const PassTotals& p, const RawBatch&) { return p.MpathsPerSecond(); }),
+        r.MedianOf([](const PassTotals& p, const RawBatch&) { return p.MraysPerSecond(); }),
+        r.MedianOf([](const PassTotals& p, const RawBatch& e) {
+          return p.MraysPerSecond() * 1e6 / e.RaysPerSecond();
+        }),
+        r.MedianOf([](const PassTotals& p, const RawBatch& e) {
+          return p.MraysPerCpuSecond() * 1e6 / e.RaysPerCpuSecond();
+        }));
+  }
+}
+
+}  // namespace
+}  // namespace bench
+}  // namespace ivory
+
+int main(int argc, char** argv) {
+  benchmark::Initialize(&argc, argv);
+  if (benchmark::ReportUnrecognizedArguments(argc, argv)) return 1;
+  benchmark::RunSpecifiedBenchmarks();
+  ivory::bench::PrintSummary();
+  benchmark::Shutdown();
+  return 0;
+}
