@@ -76,9 +76,35 @@ EmbreeScene::EmbreeScene(const Scene& scene) {
     AddMesh(scene.diffuse[i].mesh, {SurfaceKind::kDiffuse, i});
   }
   rtcCommitScene(scene_);
+  dentin_queries_.resize(scene.teeth.size());
+  for (int i = 0; i < static_cast<int>(scene.teeth.size()); ++i) BuildDentinQueryScene(i);
+}
+
+void EmbreeScene::BuildDentinQueryScene(int tooth) {
+  Geometry& g = geometries_[tooth_dentin_geometry_[tooth]];
+  DentinQueryScene& q = dentin_queries_[tooth];
+  q.scene = rtcNewScene(device_);
+  q.geometry = rtcNewGeometry(device_, RTC_GEOMETRY_TYPE_TRIANGLE);
+  rtcSetSharedGeometryBuffer(q.geometry, RTC_BUFFER_TYPE_VERTEX, 0, RTC_FORMAT_FLOAT3,
+                             g.float_positions.data(), 0, 3 * sizeof(float),
+                             g.positions.size());
+  unsigned* indices = static_cast<unsigned*>(rtcSetNewGeometryBuffer(
+      q.geometry, RTC_BUFFER_TYPE_INDEX, 0, RTC_FORMAT_UINT3, 3 * sizeof(unsigned),
+      g.mesh->triangles.size()));
+  for (size_t t = 0; t < g.mesh->triangles.size(); ++t) {
+    for (int k = 0; k < 3; ++k) indices[3 * t + k] = static_cast<unsigned>(g.mesh->triangles[t][k]);
+  }
+  rtcSetGeometryBuildQuality(q.geometry, RTC_BUILD_QUALITY_REFIT);
+  rtcCommitGeometry(q.geometry);
+  rtcAttachGeometryByID(q.scene, q.geometry, static_cast<unsigned>(tooth_dentin_geometry_[tooth]));
+  rtcCommitScene(q.scene);
 }
 
 EmbreeScene::~EmbreeScene() {
+  for (DentinQueryScene& q : dentin_queries_) {
+    if (q.geometry) rtcReleaseGeometry(q.geometry);
+    if (q.scene) rtcReleaseScene(q.scene);
+  }
   for (Geometry& g : geometries_) rtcReleaseGeometry(g.handle);
   if (scene_) rtcReleaseScene(scene_);
   if (device_) rtcReleaseDevice(device_);
@@ -125,6 +151,12 @@ void EmbreeScene::SetDentinWeights(int tooth, const Eigen::Vector3d& weights) {
   rtcUpdateGeometryBuffer(g.handle, RTC_BUFFER_TYPE_VERTEX, 0);
   rtcCommitGeometry(g.handle);
   if (scene_ != nullptr) rtcCommitScene(scene_);
+  if (tooth < static_cast<int>(dentin_queries_.size()) && dentin_queries_[tooth].scene) {
+    const DentinQueryScene& q = dentin_queries_[tooth];
+    rtcUpdateGeometryBuffer(q.geometry, RTC_BUFFER_TYPE_VERTEX, 0);
+    rtcCommitGeometry(q.geometry);
+    rtcCommitScene(q.scene);
+  }
 }
 
 bool EmbreeScene::Intersect(const Eigen::Vector3d& origin, const Eigen::Vector3d& dir,
@@ -211,7 +243,7 @@ bool EmbreeScene::ClosestDentinPoint(int tooth, const Eigen::Vector3d& p, double
   query.time = 0.f;
   RTCPointQueryContext context;
   rtcInitPointQueryContext(&context);
-  rtcPointQuery(scene_, &query, &context, DentinPointQueryCallback, &state);
+  rtcPointQuery(dentin_queries_[tooth].scene, &query, &context, DentinPointQueryCallback, &state);
   return state.found;
 }
 

@@ -83,8 +83,18 @@ class EmbreeScene {
   };
   int AddMesh(const TriangleMesh& mesh, GeometryInfo info);
 
+  // A second Embree geometry over the same vertex and index data, alone in a per-tooth scene:
+  // closest-point queries then traverse the dentin only (in the shared scene they would visit
+  // every enamel triangle within the cut-off radius).
+  struct DentinQueryScene {
+    RTCScene scene = nullptr;
+    RTCGeometry geometry = nullptr;
+  };
+  void BuildDentinQueryScene(int tooth);
+
   RTCDevice device_ = nullptr;
   RTCScene scene_ = nullptr;
+  std::vector<DentinQueryScene> dentin_queries_;
   std::vector<Geometry> geometries_;
   std::vector<int> tooth_enamel_geometry_;
   std::vector<int> tooth_dentin_geometry_;
