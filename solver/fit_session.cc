@@ -216,6 +216,7 @@ bool FitSession::RunAdamStage(int stage, bool* interrupted, std::string* error) 
   adam.scale = LearningRateScales(free, fs.groups);
   AdamMinimizer minimizer(problem_->problem(), free, problem_->residuals(), adam);
   ProgressBar bar("stage " + std::to_string(stage + 1) + " adam", fs.iterations);
+  const int first = state_.stage_iteration;  // a resumed stage starts part way
   double holdout = kNaN;
   bool write_failed = false;
   minimizer.before_evaluation = [&](int t) {
@@ -244,10 +245,11 @@ bool FitSession::RunAdamStage(int stage, bool* interrupted, std::string* error) 
                    << ": non-finite loss or gradient; step skipped";
     }
     if (options_.progress) {
-      const double per_it = Elapsed() / std::max(1, state_.iteration);
+      char per_it[32];
+      std::snprintf(per_it, sizeof(per_it), " %.2f s/it", bar.Elapsed() / (s.iteration - first));
       bar.Update(s.iteration, "loss " + FormatLoss(train) +
                                   (std::isfinite(holdout) ? " held-out " + FormatLoss(holdout) : "") +
-                                  " " + FormatLoss(per_it).substr(0, 6) + " s/it");
+                                  per_it);
     }
     // The evaluator follows the stepped parameters so that checkpoints write them.
     evaluator_->SetUnconstrained(problem_->u().data());
