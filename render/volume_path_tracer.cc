@@ -568,9 +568,9 @@ RenderOptions VolumePathTracer::Resolve(const RenderOptions& options_in) const {
   return options;
 }
 
-template <class TracePixel>
+template <class PixelFn>
 void VolumePathTracer::ForEachPixelInTiles(const Camera& camera, const RenderOptions& options,
-                                           TracePixel&& trace_pixel,
+                                           PixelFn&& trace_pixel,
                                            std::vector<uint64_t>* tile_rays,
                                            const std::function<void(int)>& end_of_tile) const {
   const int tiles_x = (camera.width + kTileSize - 1) / kTileSize;
@@ -624,6 +624,20 @@ void FillStats(const std::chrono::steady_clock::time_point& start, uint64_t path
 
 }  // namespace
 
+Rgb VolumePathTracer::TracePixel(const PinholeCamera& pinhole, const PointLight& light,
+                                 const RenderOptions& options, SamplingPass pass, uint64_t key,
+                                 int x, int y, uint64_t* rays, GradientSink* sink,
+                                 const ParameterLayout* layout, AlbedoPowerTally* tally) const {
+  Rgb sum = Rgb::Zero();
+  for (int s = 0; s < options.spp; ++s) {
+    PathSampler sampler(options.seed, pass, key, s);
+    const double px = x + sampler.Next(), py = y + sampler.Next();  // box filter
+    sum += TracePath(pinhole.center(), pinhole.Direction(px, py), light, options, &sampler, rays,
+                     sink, layout, tally);
+  }
+  return sum / options.spp;
+}
+
 Image VolumePathTracer::Render(int camera_index, int light_index, const RenderOptions& options,
                                RenderStats* stats) const {
   const Camera& camera = scene_.cameras[camera_index];
@@ -652,13 +666,8 @@ std::vector<Rgb> VolumePathTracer::RenderRadiance(int camera_index, int light_in
   std::vector<Rgb> image(size_t(camera.width) * camera.height, Rgb::Zero());
   auto trace_pixel = [&](int x, int y, uint64_t* rays) {
     const uint64_t key = PixelKey(camera_index, light_index, x, y, camera.width);
-    Rgb sum = Rgb::Zero();
-    for (int s = 0; s < options.spp; ++s) {
-      PathSampler sampler(options.seed, pass, key, s);
-      const double px = x + sampler.Next(), py = y + sampler.Next();
-      sum += TracePath(pinhole.center(), pinhole.Direction(px, py), light, options, &sampler, rays);
-    }
-    image[size_t(y) * camera.width + x] = sum / options.spp;
+    image[size_t(y) * camera.width + x] =
+        TracePixel(pinhole, light, options, pass, key, x, y, rays, nullptr, nullptr, nullptr);
   };
   std::vector<uint64_t> tile_rays;
   ForEachPixelInTiles(camera, options, trace_pixel, &tile_rays, nullptr);
@@ -698,12 +707,7 @@ void VolumePathTracer::RenderGradient(int camera_index, int light_index,
     sink.adjoint = w / options.spp;
     sink.accumulator = &accumulators.local();
     const uint64_t key = PixelKey(camera_index, light_index, x, y, camera.width);
-    for (int s = 0; s < options.spp; ++s) {
-      PathSampler sampler(options.seed, pass, key, s);
-      const double px = x + sampler.Next(), py = y + sampler.Next();
-      TracePath(pinhole.center(), pinhole.Direction(px, py), light, options, &sampler, rays,
-                &sink, &layout);
-    }
+    TracePixel(pinhole, light, options, pass, key, x, y, rays, &sink, &layout, nullptr);
   };
   std::vector<uint64_t> tile_rays;
   ForEachPixelInTiles(camera, options, trace_pixel, &tile_rays,
@@ -726,12 +730,8 @@ std::vector<std::vector<Rgb>> VolumePathTracer::RenderAlbedoPowers(
     AlbedoPowerTally tally;
     tally.bins.assign(max_order + 1, Rgb::Zero());
     const uint64_t key = PixelKey(camera_index, light_index, x, y, camera.width);
-    for (int s = 0; s < options.spp; ++s) {
-      PathSampler sampler(options.seed, SamplingPass::kImage, key, s);
-      const double px = x + sampler.Next(), py = y + sampler.Next();
-      TracePath(pinhole.center(), pinhole.Direction(px, py), light, options, &sampler, rays,
-                nullptr, nullptr, &tally);
-    }
+    TracePixel(pinhole, light, options, SamplingPass::kImage, key, x, y, rays, nullptr, nullptr,
+               &tally);
     for (Rgb& b : tally.bins) b /= options.spp;
     bins[size_t(y) * camera.width + x] = std::move(tally.bins);
   };
@@ -757,12 +757,7 @@ Eigen::MatrixXd VolumePathTracer::RenderJacobian(int camera_index, int light_ind
     GradientSink sink;
     sink.rows = &rows;
     const uint64_t key = PixelKey(camera_index, light_index, x, y, camera.width);
-    for (int s = 0; s < options.spp; ++s) {
-      PathSampler sampler(options.seed, pass, key, s);
-      const double px = x + sampler.Next(), py = y + sampler.Next();
-      TracePath(pinhole.center(), pinhole.Direction(px, py), light, options, &sampler, rays,
-                &sink, &layout);
-    }
+    TracePixel(pinhole, light, options, pass, key, x, y, rays, &sink, &layout, nullptr);
     const int row = 3 * (y * camera.width + x);
     jacobian.middleRows(row, 3) = rows / options.spp;  // pixels own disjoint rows
   };

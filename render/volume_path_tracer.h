@@ -16,6 +16,7 @@
 #include "render/medium_state.h"
 #include "render/path_sampler.h"
 #include "render/path_score.h"
+#include "render/pinhole_camera.h"
 #include "render/renderer.h"
 
 namespace ivory {
@@ -109,11 +110,17 @@ class VolumePathTracer : public Renderer {
 
  private:
   // Tiles of the camera's image, each traced by `trace_pixel(x, y, rays)` on TBB workers.
-  template <class TracePixel>
+  template <class PixelFn>
   void ForEachPixelInTiles(const Camera& camera, const RenderOptions& options,
-                           TracePixel&& trace_pixel, std::vector<uint64_t>* tile_rays,
+                           PixelFn&& trace_pixel, std::vector<uint64_t>* tile_rays,
                            const std::function<void(int)>& end_of_tile) const;
   RenderOptions Resolve(const RenderOptions& options) const;
+  // The mean of a pixel's `spp` camera paths (one counter-based stream per sample); the sink and
+  // tally, when given, receive every path's gradient or albedo powers (unscaled).
+  Rgb TracePixel(const PinholeCamera& pinhole, const PointLight& light,
+                 const RenderOptions& options, SamplingPass pass, uint64_t key, int x, int y,
+                 uint64_t* rays, GradientSink* sink, const ParameterLayout* layout,
+                 AlbedoPowerTally* tally) const;
 
   Rgb SigmaT(const Region& region) const;
   const Surface& BoundarySurface(int geometry) const;

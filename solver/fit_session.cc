@@ -79,14 +79,15 @@ double FitSession::HoldoutLoss() {
   return sum * evaluator_->normaliser() / holdout_normaliser_;
 }
 
-void FitSession::Record(int stage, double train_loss, bool evaluate_holdout) {
+void FitSession::AppendRow(int stage, double train_loss, double holdout_loss,
+                           const std::vector<double>& u) {
   ConvergenceRow row;
   row.iteration = state_.iteration;
   row.seconds = Elapsed();
   row.stage = stage;
   row.train_loss = train_loss;
-  row.holdout_loss = evaluate_holdout ? HoldoutLoss() : kNaN;
-  row.physical = ToPhysical(evaluator_->Unconstrained(), evaluator_->layout());
+  row.holdout_loss = holdout_loss;
+  row.physical = ToPhysical(u, evaluator_->layout());
   rows_.push_back(std::move(row));
 }
 
@@ -203,7 +204,8 @@ bool FitSession::Run(bool* interrupted, std::string* error) {
   evaluator_->SetUnconstrained(problem_->u().data());
   double loss = 0;
   for (int i : training_) loss += evaluator_->EvaluatePhoto(i, false).loss;
-  Record(static_cast<int>(options_.schedule.size()) - 1, loss, true);
+  AppendRow(static_cast<int>(options_.schedule.size()) - 1, loss, HoldoutLoss(),
+            evaluator_->Unconstrained());
   return Checkpoint(error);
 }
 
@@ -230,15 +232,8 @@ bool FitSession::RunAdamStage(int stage, bool* interrupted, std::string* error) 
     state_.adam = s;
     state_.stage_iteration = s.iteration;
     const double train = 2 * it.cost;  // cost = ½ Σ r² = ½ ρ
-    ConvergenceRow row;
-    row.iteration = state_.iteration;
-    row.seconds = Elapsed();
-    row.stage = stage;
-    row.train_loss = train;
-    row.holdout_loss = holdout;
     // The parameters this step's loss was evaluated at (the Problem holds the stepped ones).
-    row.physical = ToPhysical(evaluator_->Unconstrained(), evaluator_->layout());
-    rows_.push_back(std::move(row));
+    AppendRow(stage, train, holdout, evaluator_->Unconstrained());
     ++state_.iteration;
     if (it.skipped) {
       LOG(WARNING) << "iteration " << it.iteration
@@ -322,14 +317,7 @@ bool FitSession::RunLineSearchStage(int stage, bool* interrupted, std::string* e
         options_.holdout_every > 0 && state_.iteration % options_.holdout_every == 0;
     const double holdout = evaluate_holdout ? HoldoutLoss() : kNaN;
     evaluator_->set_seed(frozen_seed);
-    ConvergenceRow row;
-    row.iteration = state_.iteration;
-    row.seconds = Elapsed();
-    row.stage = stage;
-    row.train_loss = 2 * s.cost;
-    row.holdout_loss = holdout;
-    row.physical = ToPhysical(problem_->u(), evaluator_->layout());
-    rows_.push_back(std::move(row));
+    AppendRow(stage, 2 * s.cost, holdout, problem_->u());
     if (s.iteration > 0) {
       ++state_.iteration;
       ++state_.stage_iteration;

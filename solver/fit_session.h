@@ -70,7 +70,7 @@ class FitSession {
  private:
   bool RunAdamStage(int stage, bool* interrupted, std::string* error);
   bool RunLineSearchStage(int stage, bool* interrupted, std::string* error);
-  void Record(int stage, double train_loss, bool evaluate_holdout);
+  void AppendRow(int stage, double train_loss, double holdout_loss, const std::vector<double>& u);
   bool Checkpoint(std::string* error);
   bool WriteConvergenceCsv(std::string* error) const;
   bool LoadConvergenceCsv(std::string* error);
