@@ -2,6 +2,7 @@
 
 #include <glog/logging.h>
 
+#include <algorithm>
 #include <cstring>
 
 namespace ivory {
@@ -11,8 +12,20 @@ SceneEvaluator::SceneEvaluator(Scene scene, const SceneEvaluatorOptions& options
   layout_ = LayoutOf(*scene_);
   tracer_ = std::make_unique<VolumePathTracer>(*scene_);
   u_ = ToUnconstrained(PackParameters(*scene_, layout_), layout_);
-  // The scene's values become exactly ToPhysical(u) (bounds are clamped by the transforms).
-  SetUnconstrained(u_.data());
+  // A value on a bound that the transform reaches only at infinity (absorption 1, a clear
+  // layer) would start where the sigmoid is flat to 1e-9 and never move: start such variables
+  // inside |u| <= kMaxStartMagnitude instead (absorption 1 -> 0.9933).
+  for (int i = 0; i < layout_.size(); ++i) {
+    const ParameterKind kind = layout_.kind(i);
+    if (kind == ParameterKind::kAbsorption || kind == ParameterKind::kBeta ||
+        kind == ParameterKind::kDiffuseAlbedo || kind == ParameterKind::kG) {
+      u_[i] = std::clamp(u_[i], -kMaxStartMagnitude, kMaxStartMagnitude);
+    }
+  }
+  // The scene's values become exactly ToPhysical(u).
+  std::vector<double> start = u_;
+  u_.clear();
+  SetUnconstrained(start.data());
   std::vector<int> all(num_photos());
   for (int i = 0; i < num_photos(); ++i) all[i] = i;
   normaliser_ = std::max(1.0, CountValid(all));

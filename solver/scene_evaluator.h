@@ -16,6 +16,9 @@
 
 namespace ivory {
 
+// Largest |u| a bounded parameter (sigmoid or tanh transform) starts from.
+constexpr double kMaxStartMagnitude = 5.0;
+
 struct SceneEvaluatorOptions {
   RenderOptions render;  // image pass: spp, seed, threads, fixed_proposal, ...
   int gradient_spp = 0;  // gradient pass samples per pixel; 0: render.spp
