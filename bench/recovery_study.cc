@@ -1,0 +1,828 @@
+// recovery_study: the recovery study of issue 6. Renders synthetic captures with known truth,
+// fits them with Adam, L-BFGS and NCG at equal wall-clock budgets, and writes OUT/RESULTS.md
+// (every figure from runs this program made, with the command line that made it), the
+// convergence plot OUT/convergence_adam_lbfgs_ncg.png and each run's solver outputs.
+//
+//   recovery_study --out=DIR [--quick] [--budget_seconds=S] [--threads=N]
+//
+// (a) one incisor: 3 cameras x 14 lights; lights 9..13 and the whole "right" camera are held
+//     out; (b) the 14-tooth jaw (full mode only). Starts: the literature values and (full mode)
+//     the grid search of paper §7. --quick shrinks everything so that the test can run it.
+#include <gflags/gflags.h>
+#include <glog/logging.h>
+
+#include <algorithm>
+#include <atomic>
+#include <chrono>
+#include <cmath>
+#include <condition_variable>
+#include <cstdio>
+#include <ctime>
+#include <limits>
+#include <map>
+#include <memory>
+#include <mutex>
+#include <set>
+#include <sstream>
+#include <string>
+#include <thread>
+#include <vector>
+
+#include "data/downsample.h"
+#include "data/file_util.h"
+#include "data/image.h"
+#include "data/scene.h"
+#include "data/scene_parameters.h"
+#include "data/synthetic_capture.h"
+#include "render/renderer.h"
+#include "solver/convergence_plot.h"
+#include "solver/fit_report.h"
+#include "solver/fit_session.h"
+#include "solver/grid_search_init.h"
+#include "solver/scene_evaluator.h"
+
+DEFINE_string(out, "", "Output folder: RESULTS.md, convergence_adam_lbfgs_ncg.png, run folders.");
+DEFINE_bool(quick, false,
+            "Small study for the test: 32x24 px, 16 spp photos, 1 camera x 4 lights (one held "
+            "out), short budgets, shortened ablation, no jaw, no grid start.");
+DEFINE_double(budget_seconds, 0, "Wall-clock budget per optimiser run (0: 1200 full, 25 quick).");
+DEFINE_double(ablation_seconds, 0, "Budget per ablation run (0: 600 full, 8 quick).");
+DEFINE_int32(photo_spp, 0, "Samples per pixel of the photos (0: 64 full, 16 quick).");
+DEFINE_int32(fit_spp, 8, "Samples per pixel of the solver's image and gradient passes.");
+DEFINE_int32(eval_spp, 0, "Samples per pixel of the final image-error renders (0: 64 / 32).");
+DEFINE_int32(downsample, 0, "Fit at 1/K of the photos' resolution (0: 2 full, 1 quick).");
+DEFINE_int32(threads, 0, "Render threads (0: every core).");
+DEFINE_int32(holdout_every, 0, "Held-out loss every N iterations (0: 5 full, 1 quick).");
+DEFINE_bool(jaw, true, "Full mode: also run (b), the 14-tooth jaw.");
+DEFINE_bool(grid_start, true, "Full mode: also start from --init=grid.");
+DEFINE_uint64(seed, 1, "Seed of the truth perturbation and the photos.");
+
+namespace ivory {
+namespace {
+
+constexpr double kNaN = std::numeric_limits<double>::quiet_NaN();
+const char* const kOptimizers[] = {"adam", "lbfgs", "ncg"};
+
+std::string Fmt(const char* format, double v) {
+  if (!std::isfinite(v)) return "n/a";
+  char buf[64];
+  std::snprintf(buf, sizeof(buf), format, v);
+  return buf;
+}
+
+uint64_t ImageSeed(uint64_t seed, size_t image) {  // as ivory_synth: independent per photo
+  const uint64_t s = seed * 0x9E3779B97F4A7C15ULL + 2 * image + 1;
+  return s == 0 ? 1 : s;
+}
+
+// Sets g_stop_requested when the budget is spent, so that FitSession checkpoints and returns
+// at the end of the iteration in progress; clears it again when the run is over.
+class BudgetWatchdog {
+ public:
+  explicit BudgetWatchdog(double seconds)
+      : thread_([this, seconds] {
+          std::unique_lock<std::mutex> lock(mutex_);
+          if (!cv_.wait_for(lock, std::chrono::duration<double>(seconds),
+                            [this] { return done_; })) {
+            g_stop_requested.store(true);
+          }
+        }) {}
+  ~BudgetWatchdog() {
+    {
+      std::lock_guard<std::mutex> lock(mutex_);
+      done_ = true;
+    }
+    cv_.notify_all();
+    thread_.join();
+    g_stop_requested.store(false);
+  }
+
+ private:
+  std::mutex mutex_;
+  std::condition_variable cv_;
+  bool done_ = false;
+  std::thread thread_;
+};
+
+struct StudyConfig {
+  bool quick = false;
+  int photo_spp = 64, fit_spp = 8, eval_spp = 64, downsample = 2, holdout_every = 5;
+  double budget = 1200, ablation_budget = 600;
+  int threads = 0;
+};
+
+// A capture on disk with its photos, truth and photo sets.
+struct Capture {
+  std::string name, dir;
+  Scene scene;  // loaded: literature parameters, photos, masks
+  Scene truth;  // in memory
+  std::vector<double> truth_physical;
+  std::vector<int> training, held_lights, held_camera, holdout;
+  double render_seconds = 0;
+  std::string description;
+};
+
+bool MakeCapture(const std::string& name, const SyntheticCaptureOptions& o, int fitted_lights,
+                 const StudyConfig& cfg, const std::string& dir, Capture* c, std::string* error) {
+  c->name = name;
+  c->dir = dir;
+  Scene capture;
+  if (!BuildSyntheticCapture(o, &capture, &c->truth, error)) return false;
+  std::unique_ptr<Renderer> renderer = Renderer::Create(c->truth, error);
+  if (!renderer) return false;
+  if (!WriteSyntheticCapture(dir, capture, c->truth, error)) return false;
+  const auto start = std::chrono::steady_clock::now();
+  for (size_t i = 0; i < c->truth.images.size(); ++i) {
+    const Photo& photo = c->truth.images[i];
+    RenderOptions ro;
+    ro.spp = cfg.photo_spp;
+    ro.max_depth = o.max_depth;
+    ro.seed = ImageSeed(o.seed, i);
+    ro.threads = cfg.threads;
+    const Image image = renderer->Render(photo.camera_index, photo.light_index, ro);
+    if (!WriteExr(ResolvePath(dir, photo.file), image, error)) return false;
+  }
+  c->render_seconds =
+      std::chrono::duration<double>(std::chrono::steady_clock::now() - start).count();
+  if (!LoadScene(dir + "/scene.json", SceneLoadOptions(), &c->scene, error)) return false;
+  const ParameterLayout layout = LayoutOf(c->scene);
+  if (LayoutOf(c->truth).size() != layout.size()) {
+    *error = dir + ": the truth's parameter layout differs from the capture's";
+    return false;
+  }
+  c->truth_physical = PackParameters(c->truth, layout);
+  for (size_t i = 0; i < c->scene.images.size(); ++i) {
+    const Photo& p = c->scene.images[i];
+    const int li = p.light_index;
+    if (p.camera == "right") {
+      c->held_camera.push_back(i);
+    } else if (li >= fitted_lights) {
+      c->held_lights.push_back(i);
+    } else {
+      c->training.push_back(i);
+    }
+  }
+  c->holdout = c->held_lights;
+  c->holdout.insert(c->holdout.end(), c->held_camera.begin(), c->held_camera.end());
+  std::ostringstream d;
+  d << o.teeth << " tooth/teeth, " << o.cameras << " camera(s) x " << o.lights << " lights, "
+    << o.width << "x" << o.height << " px photos at " << cfg.photo_spp << " spp (seed " << o.seed
+    << "); fitted: " << c->training.size() << " photos (lights 0.." << fitted_lights - 1
+    << ", cameras other than \"right\"); held out: " << c->held_lights.size()
+    << " photos of further lights, " << c->held_camera.size()
+    << " photos of the \"right\" camera; fit at 1/" << cfg.downsample << " resolution with "
+    << cfg.fit_spp << " spp per pass; photos rendered in " << Fmt("%.1f", c->render_seconds)
+    << " s";
+  c->description = d.str();
+  return true;
+}
+
+// Sums over photos of squared error, squared reference and valid pixel-channels.
+struct ImageSums {
+  double sq_err = 0, sq_ref = 0, count = 0;
+  double Rmse() const { return count > 0 ? std::sqrt(sq_err / count) : kNaN; }
+  double Relative() const { return sq_ref > 0 ? std::sqrt(sq_err / sq_ref) : kNaN; }
+};
+
+struct ImageErrors {
+  ImageSums fitted, held_lights, held_camera, held;
+};
+
+// Renders the photos of `capture` at full resolution from `physical` and compares.
+ImageErrors EvaluateImages(const Capture& c, const std::vector<double>& physical,
+                           const StudyConfig& cfg) {
+  SceneEvaluatorOptions eo;
+  eo.render.spp = cfg.eval_spp;
+  eo.render.seed = 0x5eed5eedULL;  // independent of the photos' seeds
+  eo.render.threads = cfg.threads;
+  SceneEvaluator evaluator(c.scene, eo);
+  const std::vector<double> u = ToUnconstrained(physical, evaluator.layout());
+  evaluator.SetUnconstrained(u.data());
+  std::vector<ImageSums> per(c.scene.images.size());
+  auto evaluate = [&](const std::vector<int>& photos, ImageSums* sums, ImageSums* also) {
+    for (int i : photos) {
+      const Photo& photo = evaluator.scene().images[i];
+      const PhotoEvaluation e = evaluator.EvaluatePhoto(i, false, true);
+      ImageSums s;
+      for (size_t p = 0; p < e.rendered.size(); ++p) {
+        if (!photo.mask.pixels.empty() && photo.mask.pixels[p] == 0) continue;
+        for (int ch = 0; ch < 3; ++ch) {
+          const double ref = photo.image.pixels[3 * p + ch];
+          const double d = e.rendered[p][ch] - ref;
+          s.sq_err += d * d;
+          s.sq_ref += ref * ref;
+          s.count += 1;
+        }
+      }
+      for (ImageSums* t : {sums, also}) {
+        if (!t) continue;
+        t->sq_err += s.sq_err;
+        t->sq_ref += s.sq_ref;
+        t->count += s.count;
+      }
+    }
+  };
+  ImageErrors out;
+  evaluate(c.training, &out.fitted, nullptr);
+  evaluate(c.held_lights, &out.held_lights, &out.held);
+  evaluate(c.held_camera, &out.held_camera, &out.held);
+  return out;
+}
+
+// Mean distance (mm) between the recovered and the true dentin surfaces, vertex to
+// corresponding vertex of the blend shape B0 + Σ c_k (B_k − B0), averaged over teeth.
+double DentinSurfaceDistance(const Scene& scene, const ParameterLayout& layout,
+                             const std::vector<double>& a, const std::vector<double>& b) {
+  double sum = 0;
+  int n = 0;
+  for (size_t t = 0; t < scene.teeth.size(); ++t) {
+    const Tooth& tooth = scene.teeth[t];
+    if (tooth.dentin_modes.size() != 3) continue;
+    const int w = layout.ToothDentinWeights(static_cast<int>(t));
+    for (int v = 0; v < tooth.dentin_mesh.num_vertices(); ++v) {
+      Eigen::Vector3d d = Eigen::Vector3d::Zero();
+      for (int k = 0; k < 3; ++k) {
+        d += (a[w + k] - b[w + k]) *
+             (tooth.dentin_modes[k].positions[v] - tooth.dentin_mesh.positions[v]);
+      }
+      sum += d.norm();
+      ++n;
+    }
+  }
+  return n > 0 ? sum / n : kNaN;
+}
+
+struct EvaluationTiming {
+  double image = 0, gradient = 0, holdout = 0, wall = 0;
+};
+
+// One evaluation of every training photo with its gradient, and one image pass of the
+// held-out photos, at the evaluator's current parameters: where an iteration's time goes.
+EvaluationTiming TimeEvaluationOnce(SceneEvaluator* evaluator, const Capture& c) {
+  EvaluationTiming t;
+  const auto start = std::chrono::steady_clock::now();
+  for (int i : c.training) {
+    const PhotoEvaluation e = evaluator->EvaluatePhoto(i, true);
+    t.image += e.image_stats.seconds;
+    t.gradient += e.gradient_stats.seconds;
+  }
+  t.wall = std::chrono::duration<double>(std::chrono::steady_clock::now() - start).count();
+  for (int i : c.holdout) t.holdout += evaluator->EvaluatePhoto(i, false).image_stats.seconds;
+  return t;
+}
+
+// The median of three (per component): the machine may be shared, and one slow repetition
+// should not set the breakdown.
+EvaluationTiming TimeEvaluation(SceneEvaluator* evaluator, const Capture& c) {
+  std::vector<EvaluationTiming> t;
+  for (int k = 0; k < 3; ++k) t.push_back(TimeEvaluationOnce(evaluator, c));
+  auto median = [&](double EvaluationTiming::*m) {
+    std::vector<double> v = {t[0].*m, t[1].*m, t[2].*m};
+    std::sort(v.begin(), v.end());
+    return v[1];
+  };
+  EvaluationTiming out;
+  out.image = median(&EvaluationTiming::image);
+  out.gradient = median(&EvaluationTiming::gradient);
+  out.holdout = median(&EvaluationTiming::holdout);
+  out.wall = median(&EvaluationTiming::wall);
+  return out;
+}
+
+struct RunResult {
+  std::string label, optimizer, dir;
+  bool interrupted = false;  // stopped by the budget (false: the optimiser stopped itself)
+  std::vector<ConvergenceRow> rows;
+  std::vector<double> initial, final_values;
+  std::vector<bool> free;
+  std::map<std::string, double> initial_error, final_error;
+  ImageErrors images;
+  double seconds_per_iteration = kNaN;
+  int iterations = 0;
+  int restarts = 0;  // line searches restarted after stopping before the budget
+  double dentin_distance_initial = kNaN, dentin_distance_final = kNaN;
+};
+
+// One FitSession on `start` (full-resolution scene) for at most `budget` seconds.
+bool RunSession(const Capture& c, const Scene& start, const std::string& optimizer,
+                const FitGroups& groups, double budget, uint64_t seed, const StudyConfig& cfg,
+                const std::string& dir, std::unique_ptr<FitSession>* session,
+                std::unique_ptr<SceneEvaluator>* evaluator, bool* interrupted, std::string* error) {
+  Scene working;
+  if (!DownsampleScene(start, cfg.downsample, &working, error)) return false;
+  SceneEvaluatorOptions eo;
+  eo.render.spp = cfg.fit_spp;
+  eo.render.seed = seed;
+  eo.render.threads = cfg.threads;
+  *evaluator = std::make_unique<SceneEvaluator>(working, eo);
+  FitOptions fo;
+  fo.optimizer = optimizer;
+  fo.schedule = {{groups, 1000000}};  // the budget ends the run
+  fo.checkpoint_every = 1000000;      // only at the end: checkpoints would eat the budget
+  fo.holdout_every = cfg.holdout_every;
+  fo.out_dir = dir;
+  fo.progress = false;
+  *session = std::make_unique<FitSession>(start, evaluator->get(), c.training, c.holdout, fo);
+  BudgetWatchdog watchdog(budget);
+  return (*session)->Run(interrupted, error);
+}
+
+// Runs `optimizer` until the budget is spent. A Ceres line search that stops early (its
+// tolerances, or a line search that finds no decrease on the frozen-seed Monte Carlo loss) is
+// restarted from where it stopped with fresh seeds, so every optimiser gets the whole budget.
+bool RunFit(const Capture& c, const Scene& start, const std::string& optimizer,
+            const FitGroups& groups, double budget, const StudyConfig& cfg, const std::string& dir,
+            RunResult* r, std::string* error) {
+  const auto t0 = std::chrono::steady_clock::now();
+  auto elapsed = [&] {
+    return std::chrono::duration<double>(std::chrono::steady_clock::now() - t0).count();
+  };
+  const ParameterLayout layout = LayoutOf(c.scene);
+  Scene current = start;
+  uint64_t seed = c.scene.render.seed;
+  bool interrupted = false;
+  for (int session_index = 0; !interrupted; ++session_index) {
+    const double left = budget - elapsed();
+    // A restart needs time for at least a few evaluations to be worth it.
+    if (session_index > 0 && (left < 1.0 || left < 3 * r->seconds_per_iteration)) break;
+    const double offset_seconds = elapsed();
+    std::unique_ptr<FitSession> session;
+    std::unique_ptr<SceneEvaluator> evaluator;
+    if (!RunSession(c, current, optimizer, groups, left, seed, cfg, dir, &session, &evaluator,
+                    &interrupted, error)) {
+      return false;
+    }
+    const int offset_iteration = r->rows.empty() ? 0 : r->rows.back().iteration + 1;
+    const std::vector<ConvergenceRow>& rows = session->rows();
+    // A restart's first row is the point the previous session ended at.
+    for (size_t i = session_index > 0 ? 1 : 0; i < rows.size(); ++i) {
+      ConvergenceRow row = rows[i];
+      row.iteration += offset_iteration;
+      row.seconds += offset_seconds;
+      r->rows.push_back(std::move(row));
+    }
+    if (session_index == 0) {
+      r->initial = session->initial_physical();
+      r->free = session->FreeMaskOfAllStages();
+    }
+    r->final_values = session->final_physical();
+    r->restarts = session_index;
+    if (r->rows.size() >= 2) {
+      r->seconds_per_iteration = (r->rows.back().seconds - r->rows.front().seconds) /
+                                 (static_cast<double>(r->rows.size()) - 1);
+    }
+    UnpackParameters(r->final_values, layout, &current);
+    seed = seed * 6364136223846793005ULL + 1442695040888963407ULL;
+    if (seed == 0) seed = 1;
+    if (optimizer == "adam") break;  // Adam runs until the budget stops it
+  }
+  r->optimizer = optimizer;
+  r->dir = dir;
+  r->interrupted = interrupted;
+  r->iterations = r->rows.size() >= 2 ? static_cast<int>(r->rows.size()) - 1 : 0;
+  r->initial_error = MedianRelativeErrorByGroup(layout, r->initial, c.truth_physical, r->free);
+  r->final_error = MedianRelativeErrorByGroup(layout, r->final_values, c.truth_physical, r->free);
+  if (groups.shape) {
+    r->dentin_distance_initial =
+        DentinSurfaceDistance(c.scene, layout, r->initial, c.truth_physical);
+    r->dentin_distance_final =
+        DentinSurfaceDistance(c.scene, layout, r->final_values, c.truth_physical);
+  }
+  r->images = EvaluateImages(c, r->final_values, cfg);
+  const std::string report =
+      FormatFitReport(layout, r->initial, r->final_values, &c.truth_physical, r->free);
+  if (!WriteFileAtomic(dir + "/fit_report.txt", report, error)) return false;
+  // convergence.csv holds the last session only; this one merges the restarts.
+  std::ostringstream csv;
+  csv.precision(10);
+  csv << "iteration,seconds,train_loss,holdout_loss\n";
+  for (const ConvergenceRow& row : r->rows) {
+    csv << row.iteration << "," << row.seconds << "," << row.train_loss << ",";
+    if (std::isfinite(row.holdout_loss)) csv << row.holdout_loss;
+    csv << "\n";
+  }
+  if (!WriteFileAtomic(dir + "/convergence_merged.csv", csv.str(), error)) return false;
+  LOG(INFO) << c.name << " " << r->label << ": " << r->iterations << " iterations, " << r->restarts
+            << " restarts, " << Fmt("%.3f", r->seconds_per_iteration)
+            << " s/it, held-out rel. RMSE " << Fmt("%.4f", r->images.held.Relative());
+  return true;
+}
+
+ConvergenceSeries SeriesOf(const RunResult& r) {
+  ConvergenceSeries s;
+  s.label = r.optimizer;
+  for (const ConvergenceRow& row : r.rows) {
+    s.iteration.push_back(row.iteration);
+    s.seconds.push_back(row.seconds);
+    s.train_loss.push_back(row.train_loss);
+    s.holdout_loss.push_back(row.holdout_loss);
+  }
+  return s;
+}
+
+std::vector<std::string> GroupsOf(const std::vector<RunResult>& runs) {
+  std::vector<std::string> groups;
+  for (const RunResult& r : runs) {
+    for (const auto& kv : r.final_error) {
+      if (std::find(groups.begin(), groups.end(), kv.first) == groups.end()) {
+        groups.push_back(kv.first);
+      }
+    }
+  }
+  return groups;
+}
+
+double Lookup(const std::map<std::string, double>& m, const std::string& k) {
+  auto it = m.find(k);
+  return it == m.end() ? kNaN : it->second;
+}
+
+// The markdown of one start of one capture: parameter, image and timing tables.
+std::string OptimiserSection(const Capture& c, const std::vector<RunResult>& runs,
+                             const EvaluationTiming& timing, const ImageErrors& truth_images,
+                             const StudyConfig& cfg, const std::string& plot) {
+  std::ostringstream md;
+  md << "Budget: " << cfg.budget << " s of wall clock per optimiser. Held-out loss evaluated "
+     << "every " << cfg.holdout_every
+     << " iteration(s), inside the budget. The budget stops a run at the end of the iteration "
+        "in progress, so the last iteration may overrun it.\n\n";
+  md << "### Parameter error vs truth (median over the free scalars of each group)\n\n"
+     << "Relative error |x - x*| / |x*|; dentin_weights absolute. 'start' is the starting "
+        "point.\n\n"
+     << "| group | start |";
+  for (const RunResult& r : runs) md << " " << r.label << " |";
+  md << "\n|---|---|";
+  for (size_t i = 0; i < runs.size(); ++i) md << "---|";
+  md << "\n";
+  for (const std::string& g : GroupsOf(runs)) {
+    md << "| " << g << " | " << Fmt("%.4f", Lookup(runs[0].initial_error, g)) << " |";
+    for (const RunResult& r : runs) md << " " << Fmt("%.4f", Lookup(r.final_error, g)) << " |";
+    md << "\n";
+  }
+  md << "| dentin surface distance, mm (corresponding vertices) | "
+     << Fmt("%.4f", runs[0].dentin_distance_initial) << " |";
+  for (const RunResult& r : runs) md << " " << Fmt("%.4f", r.dentin_distance_final) << " |";
+  md << "\n\n### Image error at the final parameters (" << cfg.eval_spp
+     << " spp renders, full photo resolution, valid pixels)\n\n"
+     << "Relative RMSE = RMSE / RMS of the photo. 'truth' renders the true parameters: the Monte "
+        "Carlo floor of the photos and renders.\n\n"
+     << "| run | fitted RMSE | fitted rel. | held-out lights rel. | held-out camera rel. | "
+        "all held-out RMSE | all held-out rel. | held-out / fitted |\n"
+     << "|---|---|---|---|---|---|---|---|\n";
+  auto image_row = [&](const std::string& label, const ImageErrors& e) {
+    md << "| " << label << " | " << Fmt("%.5f", e.fitted.Rmse()) << " | "
+       << Fmt("%.4f", e.fitted.Relative()) << " | " << Fmt("%.4f", e.held_lights.Relative())
+       << " | " << Fmt("%.4f", e.held_camera.Relative()) << " | " << Fmt("%.5f", e.held.Rmse())
+       << " | " << Fmt("%.4f", e.held.Relative()) << " | "
+       << Fmt("%.3f", e.held.Relative() / e.fitted.Relative()) << " |\n";
+  };
+  image_row("truth", truth_images);
+  for (const RunResult& r : runs) image_row(r.label, r.images);
+  md << "\n### Time per iteration and where it goes\n\n"
+     << "Measured at the start point (median of 3 repetitions): one evaluation of all "
+     << c.training.size() << " training photos = image pass " << Fmt("%.3f", timing.image)
+     << " s + gradient pass " << Fmt("%.3f", timing.gradient) << " s (" << Fmt("%.3f", timing.wall)
+     << " s wall with the loss sums); the held-out image pass of " << c.holdout.size()
+     << " photos takes " << Fmt("%.3f", timing.holdout) << " s, i.e. "
+     << Fmt("%.3f", timing.holdout / cfg.holdout_every)
+     << " s per iteration amortised. 'Overhead' = s/it - (image + gradient + amortised held-out): "
+        "optimiser bookkeeping (Ceres or Adam) plus, for the line searches, the extra function "
+        "evaluations of the line search; 'evaluations / it' = (s/it - held-out) / (image + "
+        "gradient). Timings are wall clock on this machine: when it is shared, the breakdown and "
+        "the iteration times are measured under different loads (a small negative overhead is "
+        "that noise).\n\n"
+     << "Line searches that stop before the budget (tolerances, or no decrease found on the "
+        "frozen-seed loss) are restarted from their last point with fresh seeds; 'restarts' "
+        "counts them, and 'iterations' counts rows of the merged convergence log.\n\n"
+     << "| run | iterations | restarts | stopped by | s / iteration | image pass s | gradient pass "
+        "s | "
+        "overhead s | evaluations / it |\n|---|---|---|---|---|---|---|---|---|\n";
+  const double render = timing.image + timing.gradient;
+  const double held = timing.holdout / cfg.holdout_every;
+  for (const RunResult& r : runs) {
+    md << "| " << r.label << " | " << r.iterations << " | " << r.restarts << " | "
+       << (r.interrupted ? "budget" : "budget (too little left to restart)") << " | "
+       << Fmt("%.3f", r.seconds_per_iteration) << " | " << Fmt("%.3f", timing.image) << " | "
+       << Fmt("%.3f", timing.gradient) << " | "
+       << Fmt("%.3f", r.seconds_per_iteration - render - held) << " | "
+       << Fmt("%.2f", (r.seconds_per_iteration - held) / render) << " |\n";
+  }
+  md << "\n### Convergence\n\n![convergence](" << plot
+     << ")\n\nTraining loss: Adam's is evaluated with fresh Monte Carlo seeds every iteration, "
+        "the line searches' with frozen seeds; the held-out loss (dashed) uses one fixed seed "
+        "per session (a line-search restart draws a new one, so its held-out curve may jump at "
+        "a restart). The image errors above, rendered with one fixed seed for every run, are "
+        "the comparable measure.\n\nSolver outputs (fit.json, convergence.csv, "
+        "fit_report.txt): ";
+  for (const RunResult& r : runs) md << "`" << r.dir << "` ";
+  md << "\n\n";
+  return md.str();
+}
+
+// Groups whose error did not fall, or stayed above 10 %, for every optimiser.
+std::string IdentifiabilitySection(const std::vector<RunResult>& runs) {
+  std::ostringstream md;
+  std::vector<std::string> stuck, high, good;
+  for (const std::string& g : GroupsOf(runs)) {
+    const double e0 = Lookup(runs[0].initial_error, g);
+    double best = std::numeric_limits<double>::infinity();
+    std::string best_label;
+    for (const RunResult& r : runs) {
+      const double e = Lookup(r.final_error, g);
+      if (e < best) best = e, best_label = r.label;
+    }
+    std::string item = "`" + g + "` (start " + Fmt("%.3f", e0) + ", best " + Fmt("%.3f", best) +
+                       " by " + best_label;
+    // The literature start can already be close (the albedo perturbation is small): then
+    // "did not fall" says little about identifiability.
+    if (e0 <= 0.10 && best <= 0.10) item += "; within 10 % from the start";
+    item += ")";
+    if (!(best < 0.9 * e0)) {
+      stuck.push_back(item);
+    } else if (best > 0.10) {
+      high.push_back(item);
+    } else {
+      good.push_back(item);
+    }
+  }
+  auto list = [&](const std::vector<std::string>& v) {
+    std::string s;
+    for (size_t i = 0; i < v.size(); ++i) s += (i ? "; " : "") + v[i];
+    return s.empty() ? std::string("none") : s;
+  };
+  md << "**From the numbers above (single incisor, literature start).** Groups whose error did "
+        "not fall by at least 10 % of its starting value under any optimiser — not identified "
+        "by these photos at this budget: "
+     << list(stuck)
+     << ". Groups that moved toward the truth but stayed above 10 % error: " << list(high)
+     << ". Groups recovered within 10 %: " << list(good) << ".\n\n";
+  md << "**General notes (not derived from these runs; what the model's physics suggests).** "
+        "Enamel and dentin sigma_t trade off against each other and against albedo when every "
+        "light is in front of the tooth: front-lit reflectance depends mostly on the reduced "
+        "albedo, so a thin crown's extinction is seen mainly through transmitted light. Lights "
+        "behind or beside the tooth (transillumination), and cameras that see the incisal edge "
+        "against a dark background, make sigma_t identifiable. The dentin shape weights are "
+        "seen only through the blurred change of colour they cause; more views from the side "
+        "and higher spp (less Monte Carlo noise in the gradient) help. The surface absorption "
+        "is nearly collinear with the albedo under diffuse-like illumination and separates only "
+        "with grazing lights or views. The phase-function parameters (beta, g1, g2) are not "
+        "fitted in this study (held at their starting values); they would need views near the "
+        "backscatter direction. Short budgets and low spp limit all groups: an error that did "
+        "not fall in --quick mode is no evidence of non-identifiability on its own.\n\n";
+  return md.str();
+}
+
+std::string AcceptanceSection(const std::vector<RunResult>& runs, bool quick) {
+  std::ostringstream md;
+  if (quick) {
+    md << "*Quick mode: 16 spp photos, tiny images and a budget of seconds are far from the "
+          "acceptance setting (64 spp, default settings, full budget); the checks are printed "
+          "for completeness, not as a verdict.*\n\n";
+  }
+  md << "| run | enamel/dentin sigma_t, albedo within 10 % | held-out rel. RMSE <= 1.5 x fitted "
+        "|\n|---|---|---|\n";
+  for (const RunResult& r : runs) {
+    bool ok = true;
+    std::string worst;
+    for (const char* g : {"enamel.sigma_t", "enamel.albedo", "dentin.sigma_t", "dentin.albedo"}) {
+      const double e = Lookup(r.final_error, g);
+      if (!(e <= 0.10)) {
+        ok = false;
+        worst += std::string(worst.empty() ? "" : ", ") + g + " " + Fmt("%.3f", e);
+      }
+    }
+    const double ratio = r.images.held.Relative() / r.images.fitted.Relative();
+    md << "| " << r.label << " | " << (ok ? "yes" : "no (" + worst + ")") << " | "
+       << (ratio <= 1.5 ? "yes" : "no") << " (" << Fmt("%.3f", ratio) << ") |\n";
+  }
+  md << "\n";
+  return md.str();
+}
+
+std::string Now() {
+  const std::time_t t = std::time(nullptr);
+  char buf[64];
+  std::strftime(buf, sizeof(buf), "%Y-%m-%d %H:%M:%S UTC", std::gmtime(&t));
+  return buf;
+}
+
+struct StartRuns {
+  std::string start;
+  std::vector<RunResult> runs;
+};
+
+int Fail(const std::string& message) {
+  std::fprintf(stderr, "recovery_study: %s\n", message.c_str());
+  return 1;
+}
+
+int Main(const std::string& command) {
+  if (FLAGS_out.empty()) {
+    std::fprintf(stderr, "recovery_study: --out is required\n");
+    return 2;
+  }
+  const auto t0 = std::chrono::steady_clock::now();
+  auto elapsed = [&] {
+    return std::chrono::duration<double>(std::chrono::steady_clock::now() - t0).count();
+  };
+  StudyConfig cfg;
+  cfg.quick = FLAGS_quick;
+  cfg.photo_spp = FLAGS_photo_spp > 0 ? FLAGS_photo_spp : (cfg.quick ? 16 : 64);
+  cfg.fit_spp = FLAGS_fit_spp;
+  cfg.eval_spp = FLAGS_eval_spp > 0 ? FLAGS_eval_spp : (cfg.quick ? 32 : 64);
+  cfg.downsample = FLAGS_downsample > 0 ? FLAGS_downsample : (cfg.quick ? 1 : 2);
+  cfg.holdout_every = FLAGS_holdout_every > 0 ? FLAGS_holdout_every : (cfg.quick ? 1 : 5);
+  cfg.budget = FLAGS_budget_seconds > 0 ? FLAGS_budget_seconds : (cfg.quick ? 25 : 1200);
+  cfg.ablation_budget = FLAGS_ablation_seconds > 0 ? FLAGS_ablation_seconds : (cfg.quick ? 8 : 600);
+  cfg.threads = FLAGS_threads;
+  if (cfg.fit_spp < 1) return Fail("--fit_spp must be >= 1");
+  const std::string out = FLAGS_out;
+  std::string error;
+  if (!MakeDirectories(out, &error)) return Fail(error);
+  const std::string date = Now();
+  std::ostringstream md;
+  md << "# Recovery study\n\nWritten by `recovery_study` on " << date
+     << ". Every figure below comes from the runs of this one invocation:\n\n    " << command
+     << "\n\nMode: " << (cfg.quick ? "--quick (reduced; see each section)" : "full") << ". "
+     << "Render threads: " << (cfg.threads > 0 ? std::to_string(cfg.threads) : "all cores") << " ("
+     << std::thread::hardware_concurrency() << " hardware threads).\n\n";
+
+  // ---- (a) The single incisor.
+  SyntheticCaptureOptions so;
+  so.teeth = 1;
+  so.seed = FLAGS_seed;
+  so.spp = cfg.photo_spp;
+  int fitted_lights = 9;
+  if (cfg.quick) {
+    so.cameras = 1;
+    so.lights = 4;
+    so.width = 32;
+    so.height = 24;
+    so.tooth_rings = so.tooth_segments = 24;
+    so.max_depth = 32;
+    fitted_lights = 3;
+  } else {
+    so.cameras = 3;
+    so.lights = 14;
+    so.width = 128;
+    so.height = 96;
+  }
+  Capture single;
+  if (!MakeCapture("single incisor", so, fitted_lights, cfg, out + "/single/capture", &single,
+                   &error)) {
+    return Fail(error);
+  }
+  FitGroups groups;  // enamel, dentin, shape
+  std::vector<StartRuns> starts;
+  std::vector<std::string> start_names = {"literature"};
+  if (!cfg.quick && FLAGS_grid_start) start_names.push_back("grid");
+  EvaluationTiming timing;
+  const ImageErrors truth_images = EvaluateImages(single, single.truth_physical, cfg);
+  std::string grid_note;
+  for (const std::string& start_name : start_names) {
+    Scene start = single.scene;
+    if (start_name == "grid") {
+      Scene working;
+      if (!DownsampleScene(start, cfg.downsample, &working, &error)) return Fail(error);
+      GridSearchOptions go;
+      go.threads = cfg.threads;
+      GridSearchResult gr;
+      if (!GridSearchInitialization(working, go, &gr, &error)) return Fail(error);
+      ApplyGridSearchResult(gr, &start);
+      grid_note = "Grid search: " + std::to_string(gr.points) + " points in " +
+                  Fmt("%.1f", gr.seconds) + " s (not part of the optimisers' budgets).";
+    } else {
+      Scene working;
+      if (!DownsampleScene(start, cfg.downsample, &working, &error)) return Fail(error);
+      SceneEvaluatorOptions eo;
+      eo.render.spp = cfg.fit_spp;
+      eo.render.threads = cfg.threads;
+      SceneEvaluator evaluator(working, eo);
+      evaluator.set_normaliser(std::max(1.0, evaluator.CountValid(single.training)));
+      timing = TimeEvaluation(&evaluator, single);
+    }
+    StartRuns sr;
+    sr.start = start_name;
+    for (const char* opt : kOptimizers) {
+      RunResult r;
+      r.label = opt;
+      if (!RunFit(single, start, opt, groups, cfg.budget, cfg,
+                  out + "/single/" + start_name + "_" + opt, &r, &error)) {
+        return Fail(error);
+      }
+      sr.runs.push_back(std::move(r));
+    }
+    starts.push_back(std::move(sr));
+  }
+  for (const StartRuns& sr : starts) {
+    std::vector<ConvergenceSeries> series;
+    for (const RunResult& r : sr.runs) series.push_back(SeriesOf(r));
+    const std::string plot = sr.start == "literature" ? "convergence_adam_lbfgs_ncg.png"
+                                                      : "convergence_grid_adam_lbfgs_ncg.png";
+    if (!WriteConvergencePlot(out + "/" + plot, series, &error)) return Fail(error);
+    md << "## (a) Single incisor, " << sr.start << " start\n\nCommand: `" << command << "` ("
+       << date << ")\n\nCapture: " << single.description << " (`" << single.dir
+       << "`). Fitted groups: " << groups.ToString() << ".\n\n";
+    if (sr.start == "grid") md << grid_note << "\n\n";
+    md << OptimiserSection(single, sr.runs, timing, truth_images, cfg, plot);
+  }
+
+  // ---- Fig. 9 ablation: Adam, literature start, growing sets of fitted groups.
+  md << "## Fig. 9 ablation (single incisor, Adam, literature start)\n\nCommand: `" << command
+     << "` (" << date << ")\n\n";
+  if (cfg.quick) {
+    md << "*Quick mode: shortened ablation, " << cfg.ablation_budget
+       << " s per run; the differences are dominated by the short budget.*\n\n";
+  }
+  md << "Each row is its own fit of " << cfg.ablation_budget
+     << " s wall clock; image errors at the final parameters as above.\n\n"
+     << "| fitted groups | iterations | fitted rel. RMSE | held-out RMSE | held-out rel. RMSE "
+        "|\n|---|---|---|---|---|\n";
+  {
+    FitGroups a, b, cg;
+    a.dentin = a.shape = false;
+    cg.surface = true;
+    const std::vector<std::pair<std::string, FitGroups>> ablation = {
+        {"enamel", a}, {"enamel_dentin", b}, {"enamel_dentin_surface", cg}};
+    for (const auto& [name, g] : ablation) {
+      RunResult r;
+      r.label = name;
+      if (!RunFit(single, single.scene, "adam", g, cfg.ablation_budget, cfg,
+                  out + "/ablation/" + name, &r, &error)) {
+        return Fail(error);
+      }
+      md << "| " << g.ToString() << " | " << r.iterations << " | "
+         << Fmt("%.4f", r.images.fitted.Relative()) << " | " << Fmt("%.5f", r.images.held.Rmse())
+         << " | " << Fmt("%.4f", r.images.held.Relative()) << " |\n";
+    }
+    md << "\n";
+  }
+
+  // ---- (b) The 14-tooth jaw.
+  md << "## (b) 14-tooth jaw\n\nCommand: `" << command << "` (" << date << ")\n\n";
+  if (cfg.quick || !FLAGS_jaw) {
+    md << "Skipped in this run (" << (cfg.quick ? "--quick" : "--nojaw") << "): no figures.\n\n";
+  } else {
+    SyntheticCaptureOptions jo;
+    jo.teeth = 14;
+    jo.seed = FLAGS_seed;
+    jo.spp = cfg.photo_spp;
+    jo.cameras = 3;
+    jo.lights = 14;
+    Capture jaw;
+    if (!MakeCapture("jaw", jo, 9, cfg, out + "/jaw/capture", &jaw, &error)) return Fail(error);
+    Scene working;
+    if (!DownsampleScene(jaw.scene, cfg.downsample, &working, &error)) return Fail(error);
+    SceneEvaluatorOptions eo;
+    eo.render.spp = cfg.fit_spp;
+    eo.render.threads = cfg.threads;
+    SceneEvaluator evaluator(working, eo);
+    evaluator.set_normaliser(std::max(1.0, evaluator.CountValid(jaw.training)));
+    const EvaluationTiming jaw_timing = TimeEvaluation(&evaluator, jaw);
+    const ImageErrors jaw_truth = EvaluateImages(jaw, jaw.truth_physical, cfg);
+    std::vector<RunResult> runs;
+    for (const char* opt : kOptimizers) {
+      RunResult r;
+      r.label = opt;
+      if (!RunFit(jaw, jaw.scene, opt, groups, cfg.budget, cfg, out + "/jaw/literature_" + opt, &r,
+                  &error)) {
+        return Fail(error);
+      }
+      runs.push_back(std::move(r));
+    }
+    std::vector<ConvergenceSeries> series;
+    for (const RunResult& r : runs) series.push_back(SeriesOf(r));
+    if (!WriteConvergencePlot(out + "/convergence_jaw_adam_lbfgs_ncg.png", series, &error)) {
+      return Fail(error);
+    }
+    md << "Capture: " << jaw.description << " (`" << jaw.dir
+       << "`); every tooth has its own parameters, fitted jointly; medians pool all teeth.\n\n"
+       << OptimiserSection(jaw, runs, jaw_timing, jaw_truth, cfg,
+                           "convergence_jaw_adam_lbfgs_ncg.png");
+  }
+
+  md << "## Acceptance checks (single incisor, literature start)\n\nCommand: `" << command << "` ("
+     << date << ")\n\n"
+     << AcceptanceSection(starts[0].runs, cfg.quick);
+  md << "## Identifiability\n\nCommand: `" << command << "` (" << date << ")\n\n"
+     << IdentifiabilitySection(starts[0].runs);
+  md << "---\nTotal wall time of this invocation: " << Fmt("%.1f", elapsed()) << " s.\n";
+  if (!WriteFileAtomic(out + "/RESULTS.md", md.str(), &error)) return Fail(error);
+  std::printf("recovery_study: wrote %s/RESULTS.md in %.1f s\n", out.c_str(), elapsed());
+  return 0;
+}
+
+}  // namespace
+}  // namespace ivory
+
+int main(int argc, char** argv) {
+  std::string command = "recovery_study";
+  for (int i = 1; i < argc; ++i) command += std::string(" ") + argv[i];
+  gflags::SetUsageMessage(
+      "recovery_study --out=DIR [--quick] [--budget_seconds=S]: the recovery study of issue 6; "
+      "writes DIR/RESULTS.md, DIR/convergence_adam_lbfgs_ncg.png and the runs' solver outputs.");
+  gflags::ParseCommandLineFlags(&argc, &argv, true);
+  FLAGS_logtostderr = true;
+  google::InitGoogleLogging(argv[0]);
+  return ivory::Main(command);
+}

@@ -1,0 +1,25 @@
+#!/bin/bash
+# Runs `recovery_study --quick` and checks that RESULTS.md and the convergence plot exist and
+# that RESULTS.md has every section, with the command line and numbers in its tables.
+set -euo pipefail
+study="$1"
+out="$(mktemp -d)"
+trap 'rm -rf "$out"' EXIT
+"$study" --quick --out="$out/study" --threads=2
+r="$out/study/RESULTS.md"
+test -s "$r"
+test -s "$out/study/convergence_adam_lbfgs_ncg.png"
+for section in "# Recovery study" "## (a) Single incisor, literature start" \
+    "### Parameter error vs truth" "### Image error at the final parameters" \
+    "### Time per iteration and where it goes" "### Convergence" "## Fig. 9 ablation" \
+    "## (b) 14-tooth jaw" "## Acceptance checks" "## Identifiability" \
+    "General notes (not derived from these runs"; do
+  grep -qF -- "$section" "$r" || { echo "RESULTS.md lacks: $section"; exit 1; }
+done
+grep -qF -- "recovery_study --quick --out=$out/study" "$r"
+for opt in adam lbfgs ncg; do
+  grep -qE "^\| $opt \| [0-9]" "$r" || { echo "no table row for $opt"; exit 1; }
+  test -s "$out/study/single/literature_$opt/fit.json"
+done
+grep -qE "^\| enamel\.sigma_t \| [0-9.]+ \| [0-9.]+ \|" "$r"
+echo "recovery_study_test: ok"
