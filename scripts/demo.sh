@@ -15,11 +15,12 @@ if [ ! -f "$out/capture/truth.json" ]; then
   "$build_dir/data/ivory_synth" --out="$out/capture" --teeth=1 --cameras=3 --lights=14 \
     --width=64 --height=48 --spp=64 --seed=3
 fi
-# Fit at half resolution; lights L09..L13 of every camera are never seen by the fit.
+# Fit enamel, dentin and the surface layer at half resolution; lights L09..L13 of every camera
+# are never seen by the fit (held-out error every 10 iterations).
 "$build_dir/solver/ivory_solve" --scene="$out/capture/scene.json" --out="$out/fit" \
-  --optimizer=adam --iterations=${DEMO_ITERATIONS:-60} --spp=4 --downsample=2 \
-  --fit=enamel,dentin --holdout=light:L09,light:L10,light:L11,light:L12,light:L13 \
-  --holdout_every=5 --learning_rate=0.05
+  --optimizer=adam --iterations=${DEMO_ITERATIONS:-150} --spp=8 --downsample=2 \
+  --fit=enamel,dentin,surface --holdout=light:L09,light:L10,light:L11,light:L12,light:L13 \
+  --holdout_every=10 --learning_rate=0.03 --lr_decay=0.985
 # Render the fit from the centre camera under a held-out light, with highlights.
 "$build_dir/render/ivory_render" --scene="$out/fit/fit.json" --out="$out/renders" \
   --images=center:L11 --spp=64 --beauty
