@@ -1,8 +1,8 @@
 #!/usr/bin/env bash
 # The main job, end to end: build, synthesise a capture with known ground truth (one incisor,
 # 3 cameras x 14 lights), fit it with ivory_solve from the literature start, holding out five
-# lights, and print recovered vs true parameters and the held-out error. About 5-10 minutes on
-# 2 cores. Output in ${DEMO_DIR:-demo-out}.
+# lights, and print recovered vs true parameters and the held-out error. About 5 minutes on
+# 2 cores after the build. Output in ${DEMO_DIR:-demo-out}.
 set -euo pipefail
 cd "$(dirname "$0")/.."
 scripts/install-deps.sh
