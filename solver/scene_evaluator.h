@@ -50,6 +50,7 @@ class SceneEvaluator {
   double normaliser() const { return normaliser_; }
   // Seed of the image pass (the gradient pass uses an independent stream of the same seed).
   void set_seed(uint64_t seed) { options_.render.seed = seed; }
+  void set_spp(int spp) { options_.render.spp = spp; }
 
   // Current unconstrained variables, and setting them (the scene's media and surfaces follow;
   // dentin meshes are deformed and refit only when their weights change). Not thread-safe.

@@ -55,6 +55,7 @@ DEFINE_int32(checkpoint_every, 5, "Write fit.json and solver_state.json every N 
 DEFINE_int32(holdout_every, 1, "Evaluate the held-out photos every N iterations.");
 DEFINE_bool(compare, true, "Write compare/CAMERA_LIGHT.png (photo | fit | difference).");
 DEFINE_int32(compare_upscale, 0, "Upscale of the comparison images (0: automatic).");
+DEFINE_int32(compare_spp, 64, "Samples per pixel of the comparison renders.");
 DEFINE_bool(progress, true, "Progress bar on stderr.");
 
 namespace ivory {
@@ -241,6 +242,8 @@ int Main() {
   }
   if (FLAGS_compare) {
     if (!MakeDirectories(FLAGS_out + "/compare", &error)) return Fail(1, error);
+    // The comparison renders use more samples than the fit, so that what differs is the fit.
+    evaluator.set_spp(std::max(FLAGS_compare_spp, FLAGS_spp));
     const int width = working.cameras[0].width;
     const int upscale = FLAGS_compare_upscale > 0 ? FLAGS_compare_upscale
                                                   : std::max(1, 256 / std::max(1, width));
