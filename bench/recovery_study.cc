@@ -39,6 +39,8 @@
 #include "solver/fit_report.h"
 #include "solver/fit_session.h"
 #include "solver/grid_search_init.h"
+#include "solver/parameter_covariance.h"
+#include "solver/photo_problem.h"
 #include "solver/scene_evaluator.h"
 
 DEFINE_string(out, "", "Output folder: RESULTS.md, convergence_adam_lbfgs_ncg.png, run folders.");
@@ -254,6 +256,10 @@ double DentinSurfaceDistance(const Scene& scene, const ParameterLayout& layout,
 
 struct EvaluationTiming {
   double image = 0, gradient = 0, holdout = 0, wall = 0;
+  // Expected seconds per Adam iteration: one evaluation plus the amortised held-out pass.
+  double PerIteration(const StudyConfig& cfg) const {
+    return wall + (cfg.holdout_every > 0 ? holdout / cfg.holdout_every : 0.0);
+  }
 };
 
 // One evaluation of every training photo with its gradient, and one image pass of the
@@ -305,9 +311,10 @@ struct RunResult {
 
 // One FitSession on `start` (full-resolution scene) for at most `budget` seconds.
 bool RunSession(const Capture& c, const Scene& start, const std::string& optimizer,
-                const FitGroups& groups, double budget, uint64_t seed, const StudyConfig& cfg,
-                const std::string& dir, std::unique_ptr<FitSession>* session,
-                std::unique_ptr<SceneEvaluator>* evaluator, bool* interrupted, std::string* error) {
+                const FitGroups& groups, double budget, int adam_iterations, uint64_t seed,
+                const StudyConfig& cfg, const std::string& dir,
+                std::unique_ptr<FitSession>* session, std::unique_ptr<SceneEvaluator>* evaluator,
+                bool* interrupted, std::string* error) {
   Scene working;
   if (!DownsampleScene(start, cfg.downsample, &working, error)) return false;
   SceneEvaluatorOptions eo;
@@ -317,8 +324,11 @@ bool RunSession(const Capture& c, const Scene& start, const std::string& optimiz
   *evaluator = std::make_unique<SceneEvaluator>(working, eo);
   FitOptions fo;
   fo.optimizer = optimizer;
-  fo.schedule = {{groups, 1000000}};  // the budget ends the run
-  fo.checkpoint_every = 1000000;      // only at the end: checkpoints would eat the budget
+  // The line searches run until the budget ends them; Adam for the iterations that fit in it
+  // (its learning-rate decay and iterate averaging are defined over a known count), with the
+  // budget as a backstop.
+  fo.schedule = {{groups, optimizer == "adam" ? adam_iterations : 1000000}};
+  fo.checkpoint_every = 1000000;  // only at the end: checkpoints would eat the budget
   fo.holdout_every = cfg.holdout_every;
   fo.out_dir = dir;
   fo.progress = false;
@@ -330,9 +340,14 @@ bool RunSession(const Capture& c, const Scene& start, const std::string& optimiz
 // Runs `optimizer` until the budget is spent. A Ceres line search that stops early (its
 // tolerances, or a line search that finds no decrease on the frozen-seed Monte Carlo loss) is
 // restarted from where it stopped with fresh seeds, so every optimiser gets the whole budget.
+//
+// Adam runs floor(0.9 budget / seconds_per_iteration) iterations (at least 10), the estimate
+// measured before the runs, so that its averaged tail ends inside the budget.
 bool RunFit(const Capture& c, const Scene& start, const std::string& optimizer,
-            const FitGroups& groups, double budget, const StudyConfig& cfg, const std::string& dir,
-            RunResult* r, std::string* error) {
+            const FitGroups& groups, double budget, double seconds_per_iteration,
+            const StudyConfig& cfg, const std::string& dir, RunResult* r, std::string* error) {
+  const int adam_iterations =
+      std::max(10, static_cast<int>(0.9 * budget / std::max(seconds_per_iteration, 1e-6)));
   const auto t0 = std::chrono::steady_clock::now();
   auto elapsed = [&] {
     return std::chrono::duration<double>(std::chrono::steady_clock::now() - t0).count();
@@ -348,8 +363,8 @@ bool RunFit(const Capture& c, const Scene& start, const std::string& optimizer,
     const double offset_seconds = elapsed();
     std::unique_ptr<FitSession> session;
     std::unique_ptr<SceneEvaluator> evaluator;
-    if (!RunSession(c, current, optimizer, groups, left, seed, cfg, dir, &session, &evaluator,
-                    &interrupted, error)) {
+    if (!RunSession(c, current, optimizer, groups, left, adam_iterations, seed, cfg, dir, &session,
+                    &evaluator, &interrupted, error)) {
       return false;
     }
     const int offset_iteration = r->rows.empty() ? 0 : r->rows.back().iteration + 1;
@@ -519,68 +534,155 @@ std::string OptimiserSection(const Capture& c, const std::vector<RunResult>& run
   return md.str();
 }
 
-// Groups whose error did not fall, or stayed above 10 %, for every optimiser.
-std::string IdentifiabilitySection(const std::vector<RunResult>& runs) {
+// The standard errors of ParameterCovariance at the truth, for the fitted photos of `c` at
+// 1/downsample resolution and the free parameters of `groups`.
+bool AnalyseIdentifiability(const Capture& c, const FitGroups& groups, int downsample,
+                            int jacobian_spp, const StudyConfig& cfg, ParameterCovariance* out,
+                            std::string* error) {
+  Scene truth = c.scene;
+  UnpackParameters(c.truth_physical, LayoutOf(truth), &truth);
+  Scene working;
+  if (!DownsampleScene(truth, downsample, &working, error)) return false;
+  ParameterCovarianceOptions o;
+  o.jacobian_spp = jacobian_spp;
+  o.variance_spp = cfg.quick ? 8 : 16;
+  o.photo_spp = cfg.photo_spp;
+  o.downsample = downsample;
+  o.threads = cfg.threads;
+  const std::vector<bool> free = PhotoProblem::FreeMask(LayoutOf(working), groups);
+  return EstimateParameterCovariance(working, c.training, free, o, out, error);
+}
+
+std::string FormatRelativeError(double e) {
+  return std::isfinite(e) ? Fmt("%.4f", e) : std::string("not identified");
+}
+
+// Per free scalar: the standard errors the photos allow (at the fit's resolution and, when
+// given, at the photos' full resolution), and each optimiser's final relative error.
+std::string IdentifiabilitySection(const Capture& c, const std::vector<RunResult>& runs,
+                                   const ParameterCovariance& fit_res,
+                                   const ParameterCovariance* full_res, int fit_jacobian_spp,
+                                   int full_jacobian_spp, const StudyConfig& cfg) {
   std::ostringstream md;
-  std::vector<std::string> stuck, high, good;
-  for (const std::string& g : GroupsOf(runs)) {
-    const double e0 = Lookup(runs[0].initial_error, g);
-    double best = std::numeric_limits<double>::infinity();
-    std::string best_label;
-    for (const RunResult& r : runs) {
-      const double e = Lookup(r.final_error, g);
-      if (e < best) best = e, best_label = r.label;
+  const Camera& camera = c.scene.cameras[0];
+  const double distance = camera.world_to_camera.col(3).norm();
+  md << "**Standard errors from the photos' noise** (solver/parameter_covariance.h: the "
+        "sandwich covariance A^-1 B A^-1 of the least-squares fit at the true parameters, A from "
+        "cross products of two independent Jacobian renders at "
+     << fit_jacobian_spp
+     << " spp per photo, B from the photos' per-pixel variance measured by "
+        "repeated renders and scaled to "
+     << cfg.photo_spp
+     << " spp). This is the error no optimiser can beat with these photos; 'information z' is "
+        "the photos' sensitivity to the parameter over the Jacobians' own noise (below 3, or "
+        "loading on a direction without information: 'not identified'). Fitted photos at 1/"
+     << cfg.downsample << " resolution (" << Fmt("%.1f", fit_res.seconds) << " s"
+     << (full_res ? "" : ")");
+  if (full_res) {
+    md << "); the last standard-error column repeats the analysis at the photos' full "
+          "resolution (Jacobians at "
+       << full_jacobian_spp << " spp, " << Fmt("%.1f", full_res->seconds) << " s)";
+  }
+  md << ". One fitted pixel spans about " << Fmt("%.2f", distance / (camera.fx / cfg.downsample))
+     << " mm on the tooth (camera " << Fmt("%.0f", distance) << " mm away).\n\n";
+  md << "| parameter | truth | rel. std. error | information z | strongest correlation |";
+  if (full_res) md << " rel. std. error, full res. |";
+  for (const RunResult& r : runs) md << " " << r.label << " error |";
+  md << "\n|---|---|---|---|---|";
+  if (full_res) md << "---|";
+  for (size_t i = 0; i < runs.size(); ++i) md << "---|";
+  md << "\n";
+  std::vector<std::string> unidentified, weak, strong;
+  for (size_t k = 0; k < fit_res.parameters.size(); ++k) {
+    const int i = fit_res.parameters[k];
+    const std::string& name = fit_res.names[k];
+    md << "| " << name << " | " << Fmt("%.4g", fit_res.values[k]) << " | "
+       << FormatRelativeError(fit_res.relative_error[k]) << " | "
+       << Fmt("%.1f", fit_res.information_z[k]) << " | " << Fmt("%+.2f", fit_res.correlation[k])
+       << " " << fit_res.names[fit_res.most_correlated[k]] << " |";
+    if (full_res) {
+      double e = std::numeric_limits<double>::infinity();
+      for (size_t q = 0; q < full_res->parameters.size(); ++q) {
+        if (full_res->parameters[q] == i) e = full_res->relative_error[q];
+      }
+      md << " " << FormatRelativeError(e) << " |";
     }
-    std::string item = "`" + g + "` (start " + Fmt("%.3f", e0) + ", best " + Fmt("%.3f", best) +
-                       " by " + best_label;
-    // The literature start can already be close (the albedo perturbation is small): then
-    // "did not fall" says little about identifiability.
-    if (e0 <= 0.10 && best <= 0.10) item += "; within 10 % from the start";
-    item += ")";
-    if (!(best < 0.9 * e0)) {
-      stuck.push_back(item);
-    } else if (best > 0.10) {
-      high.push_back(item);
+    for (const RunResult& r : runs) {
+      const double t = c.truth_physical[i];
+      const double e = std::abs(r.final_values[i] - t) / (t != 0 ? std::abs(t) : 1.0);
+      md << " " << Fmt("%.4f", e) << " |";
+    }
+    md << "\n";
+    const double rel = fit_res.relative_error[k];
+    if (!std::isfinite(rel)) {
+      unidentified.push_back("`" + name + "`");
+    } else if (rel > 0.10 / 3) {
+      weak.push_back("`" + name + "` (" + Fmt("%.3f", rel) + ")");
     } else {
-      good.push_back(item);
+      strong.push_back("`" + name + "`");
     }
   }
-  auto list = [&](const std::vector<std::string>& v) {
+  auto list = [](const std::vector<std::string>& v) {
     std::string s;
-    for (size_t i = 0; i < v.size(); ++i) s += (i ? "; " : "") + v[i];
+    for (size_t i = 0; i < v.size(); ++i) s += (i ? ", " : "") + v[i];
     return s.empty() ? std::string("none") : s;
   };
-  md << "**From the numbers above (single incisor, literature start).** Groups whose error did "
-        "not fall by at least 10 % of its starting value under any optimiser — not identified "
-        "by these photos at this budget: "
-     << list(stuck)
-     << ". Groups that moved toward the truth but stayed above 10 % error: " << list(high)
-     << ". Groups recovered within 10 %: " << list(good) << ".\n\n";
-  md << "**General notes (not derived from these runs; what the model's physics suggests).** "
-        "Enamel and dentin sigma_t trade off against each other and against albedo when every "
-        "light is in front of the tooth: front-lit reflectance depends mostly on the reduced "
-        "albedo, so a thin crown's extinction is seen mainly through transmitted light. Lights "
-        "behind or beside the tooth (transillumination), and cameras that see the incisal edge "
-        "against a dark background, make sigma_t identifiable. The dentin shape weights are "
-        "seen only through the blurred change of colour they cause; more views from the side "
-        "and higher spp (less Monte Carlo noise in the gradient) help. The surface absorption "
-        "is nearly collinear with the albedo under diffuse-like illumination and separates only "
-        "with grazing lights or views. The phase-function parameters (beta, g1, g2) are not "
-        "fitted in this study (held at their starting values); they would need views near the "
-        "backscatter direction. Short budgets and low spp limit all groups: an error that did "
-        "not fall in --quick mode is no evidence of non-identifiability on its own.\n\n";
+  md << "\n**What these photos determine.** Within 10 % at three standard errors: " << list(strong)
+     << ". Identified, but with a standard error above 3.3 %: " << list(weak)
+     << ". Not identified (the photos' sensitivity is below the renders' noise): "
+     << list(unidentified) << ".\n\n";
+  // Per optimiser: how many identified scalars ended within 3 standard errors of the truth.
+  md << "| run | identified scalars within 3 std. errors | within 10 % |\n|---|---|---|\n";
+  for (const RunResult& r : runs) {
+    int n = 0, in3 = 0, in10 = 0;
+    for (size_t k = 0; k < fit_res.parameters.size(); ++k) {
+      if (!std::isfinite(fit_res.standard_error[k])) continue;
+      const int i = fit_res.parameters[k];
+      const double d = std::abs(r.final_values[i] - c.truth_physical[i]);
+      ++n;
+      in3 += d <= 3 * fit_res.standard_error[k];
+      in10 += d <= 0.10 * std::abs(c.truth_physical[i]);
+    }
+    md << "| " << r.label << " | " << in3 << " / " << n << " | " << in10 << " / " << n << " |\n";
+  }
+  md << "\n";
+  md << "**Why, and what would make them identifiable (the model's physics; the numbers are "
+        "above).** Under point lights on the frontal hemisphere, a tooth is seen in reflection: "
+        "the dentin core is optically thick (sigma_t about 5-6 /mm, several mm deep, albedo "
+        "about 0.9), so the light it returns is set by its albedo (and phase function) and its "
+        "extinction only sets the diffusion length, a blur of a fraction of a millimetre at the "
+        "edges of the lit region; at the pixel footprint above that blur is within a pixel or "
+        "two and the photos' Monte Carlo noise hides it. The enamel is thin (optical thickness "
+        "about 1) and nearly clear, so its extinction changes how much of the dentin's colour "
+        "shows through, which a change of the dentin's extinction or of the albedos mimics: the "
+        "strongest correlations above name these trade-offs. The albedos and the dentin shape "
+        "change the colour of every lit pixel and are pinned down to fractions of a percent. "
+        "What would identify the extinctions: light that has crossed the tooth - lights behind "
+        "or beside it (transillumination through the incisal edge) or a dark background seen "
+        "through the edge - and pixels smaller than the transport mean free path (the full-"
+        "resolution column shows the gain from 2x finer pixels), or simply more photons: the "
+        "standard errors fall as one over the square root of photo spp x photos. With the "
+        "parameters not identified, the fitted values are set by the start and the optimiser's "
+        "noise, not by the photos; a prior on them (the literature spread) is the honest "
+        "estimate. The phase functions (beta, g1, g2) are not fitted here (held at the "
+        "literature values while the truth perturbs them by up to 0.05): the fitted extinctions "
+        "and albedos absorb that mismatch.\n\n";
   return md.str();
 }
 
-std::string AcceptanceSection(const std::vector<RunResult>& runs, bool quick) {
+std::string AcceptanceSection(const Capture& c, const std::vector<RunResult>& runs,
+                              const ParameterCovariance& cov, bool quick) {
   std::ostringstream md;
   if (quick) {
     md << "*Quick mode: 16 spp photos, tiny images and a budget of seconds are far from the "
           "acceptance setting (64 spp, default settings, full budget); the checks are printed "
           "for completeness, not as a verdict.*\n\n";
   }
-  md << "| run | enamel/dentin sigma_t, albedo within 10 % | held-out rel. RMSE <= 1.5 x fitted "
-        "|\n|---|---|---|\n";
+  md << "The second column is the acceptance as stated; the third restricts it to the scalars "
+        "the photos identify (see Identifiability: the others are set by the start, not by the "
+        "photos).\n\n"
+        "| run | enamel/dentin sigma_t, albedo within 10 % | the identified ones within 10 % | "
+        "held-out rel. RMSE <= 1.5 x fitted |\n|---|---|---|---|\n";
   for (const RunResult& r : runs) {
     bool ok = true;
     std::string worst;
@@ -591,9 +693,28 @@ std::string AcceptanceSection(const std::vector<RunResult>& runs, bool quick) {
         worst += std::string(worst.empty() ? "" : ", ") + g + " " + Fmt("%.3f", e);
       }
     }
+    int identified = 0, within = 0;
+    std::string misses;
+    for (size_t k = 0; k < cov.parameters.size(); ++k) {
+      const std::string& name = cov.names[k];
+      const bool medium =
+          name.find("sigma_t") != std::string::npos || name.find("albedo") != std::string::npos;
+      if (!medium || !std::isfinite(cov.standard_error[k])) continue;
+      const int i = cov.parameters[k];
+      const double e =
+          std::abs(r.final_values[i] - c.truth_physical[i]) / std::abs(c.truth_physical[i]);
+      ++identified;
+      if (e <= 0.10) {
+        ++within;
+      } else {
+        misses += (misses.empty() ? "" : ", ") + name + " " + Fmt("%.3f", e);
+      }
+    }
     const double ratio = r.images.held.Relative() / r.images.fitted.Relative();
     md << "| " << r.label << " | " << (ok ? "yes" : "no (" + worst + ")") << " | "
-       << (ratio <= 1.5 ? "yes" : "no") << " (" << Fmt("%.3f", ratio) << ") |\n";
+       << (within == identified ? "yes" : "no") << " (" << within << " / " << identified
+       << (misses.empty() ? "" : "; " + misses) << ") | " << (ratio <= 1.5 ? "yes" : "no") << " ("
+       << Fmt("%.3f", ratio) << ") |\n";
   }
   md << "\n";
   return md.str();
@@ -706,7 +827,7 @@ int Main(const std::string& command) {
     for (const char* opt : kOptimizers) {
       RunResult r;
       r.label = opt;
-      if (!RunFit(single, start, opt, groups, cfg.budget, cfg,
+      if (!RunFit(single, start, opt, groups, cfg.budget, timing.PerIteration(cfg), cfg,
                   out + "/single/" + start_name + "_" + opt, &r, &error)) {
         return Fail(error);
       }
@@ -747,8 +868,8 @@ int Main(const std::string& command) {
     for (const auto& [name, g] : ablation) {
       RunResult r;
       r.label = name;
-      if (!RunFit(single, single.scene, "adam", g, cfg.ablation_budget, cfg,
-                  out + "/ablation/" + name, &r, &error)) {
+      if (!RunFit(single, single.scene, "adam", g, cfg.ablation_budget, timing.PerIteration(cfg),
+                  cfg, out + "/ablation/" + name, &r, &error)) {
         return Fail(error);
       }
       md << "| " << g.ToString() << " | " << r.iterations << " | "
@@ -784,8 +905,8 @@ int Main(const std::string& command) {
     for (const char* opt : kOptimizers) {
       RunResult r;
       r.label = opt;
-      if (!RunFit(jaw, jaw.scene, opt, groups, cfg.budget, cfg, out + "/jaw/literature_" + opt, &r,
-                  &error)) {
+      if (!RunFit(jaw, jaw.scene, opt, groups, cfg.budget, jaw_timing.PerIteration(cfg), cfg,
+                  out + "/jaw/literature_" + opt, &r, &error)) {
         return Fail(error);
       }
       runs.push_back(std::move(r));
@@ -801,11 +922,27 @@ int Main(const std::string& command) {
                            "convergence_jaw_adam_lbfgs_ncg.png");
   }
 
+  const bool full_resolution_analysis = !cfg.quick && cfg.downsample > 1;
+  const int fit_jacobian_spp = cfg.quick ? 16 : 128, full_jacobian_spp = 64;
+  ParameterCovariance fit_res, full_res;
+  {
+    if (!AnalyseIdentifiability(single, groups, cfg.downsample, fit_jacobian_spp, cfg, &fit_res,
+                                &error)) {
+      return Fail(error);
+    }
+    if (full_resolution_analysis &&
+        !AnalyseIdentifiability(single, groups, 1, full_jacobian_spp, cfg, &full_res, &error)) {
+      return Fail(error);
+    }
+  }
   md << "## Acceptance checks (single incisor, literature start)\n\nCommand: `" << command << "` ("
      << date << ")\n\n"
-     << AcceptanceSection(starts[0].runs, cfg.quick);
+     << AcceptanceSection(single, starts[0].runs, fit_res, cfg.quick);
   md << "## Identifiability\n\nCommand: `" << command << "` (" << date << ")\n\n"
-     << IdentifiabilitySection(starts[0].runs);
+     << IdentifiabilitySection(single, starts[0].runs, fit_res,
+                               full_resolution_analysis ? &full_res : nullptr, fit_jacobian_spp,
+                               full_jacobian_spp, cfg);
+
   md << "---\nTotal wall time of this invocation: " << Fmt("%.1f", elapsed()) << " s.\n";
   if (!WriteFileAtomic(out + "/RESULTS.md", md.str(), &error)) return Fail(error);
   std::printf("recovery_study: wrote %s/RESULTS.md in %.1f s\n", out.c_str(), elapsed());

@@ -13,7 +13,8 @@ for section in "# Recovery study" "## (a) Single incisor, literature start" \
     "### Parameter error vs truth" "### Image error at the final parameters" \
     "### Time per iteration and where it goes" "### Convergence" "## Fig. 9 ablation" \
     "## (b) 14-tooth jaw" "## Acceptance checks" "## Identifiability" \
-    "General notes (not derived from these runs"; do
+    "Standard errors from the photos' noise" "What these photos determine" \
+    "the identified ones within 10 %"; do
   grep -qF -- "$section" "$r" || { echo "RESULTS.md lacks: $section"; exit 1; }
 done
 grep -qF -- "recovery_study --quick --out=$out/study" "$r"
@@ -22,4 +23,6 @@ for opt in adam lbfgs ncg; do
   test -s "$out/study/single/literature_$opt/fit.json"
 done
 grep -qE "^\| enamel\.sigma_t \| [0-9.]+ \| [0-9.]+ \|" "$r"
+# The standard-error table has a row per free scalar, with a number or "not identified".
+grep -qE "^\| teeth\[0\]\.dentin\.albedo\[0\] \| [0-9.]+ \| ([0-9.]+|not identified) \|" "$r"
 echo "recovery_study_test: ok"

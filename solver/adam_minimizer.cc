@@ -13,7 +13,9 @@ namespace ivory {
 AdamMinimizer::AdamMinimizer(ceres::Problem* problem, std::vector<double*> blocks,
                              std::vector<ceres::ResidualBlockId> residuals,
                              const AdamOptions& options)
-    : problem_(problem), blocks_(std::move(blocks)), residuals_(std::move(residuals)),
+    : problem_(problem),
+      blocks_(std::move(blocks)),
+      residuals_(std::move(residuals)),
       options_(options) {
   for (double* b : blocks_) {
     sizes_.push_back(problem_->ParameterBlockSize(b));
@@ -39,10 +41,23 @@ std::vector<ceres::ResidualBlockId> AdamMinimizer::DrawBatch(int iteration) cons
   return batch;
 }
 
+int AdamMinimizer::FirstAveragedStep() const {
+  if (options_.average_tail <= 0) return options_.max_iterations;
+  const int tail =
+      std::max(1, static_cast<int>(std::lround(options_.average_tail * options_.max_iterations)));
+  return std::max(0, options_.max_iterations - tail);
+}
+
 void AdamMinimizer::Minimize(AdamState* state) {
   if (state->m.empty()) state->m.assign(num_scalars_, 0.0);
   if (state->v.empty()) state->v.assign(num_scalars_, 0.0);
   CHECK_EQ(static_cast<int>(state->m.size()), num_scalars_);
+  // A run extended to more iterations than it was started with averages a different tail:
+  // an average begun elsewhere is dropped.
+  if (state->averaged > 0 && state->iteration - state->averaged != FirstAveragedStep()) {
+    state->averaged = 0;
+    state->average.clear();
+  }
   while (state->iteration < options_.max_iterations) {
     const int t = state->iteration;
     if (before_evaluation) before_evaluation(t);
@@ -85,8 +100,25 @@ void AdamMinimizer::Minimize(AdamState* state) {
         }
       }
     }
+    if (t >= FirstAveragedStep()) {
+      if (state->average.empty()) state->average.assign(num_scalars_, 0.0);
+      CHECK_EQ(static_cast<int>(state->average.size()), num_scalars_);
+      ++state->averaged;
+      int i = 0;
+      for (size_t b = 0; b < blocks_.size(); ++b) {
+        for (int k = 0; k < sizes_[b]; ++k, ++i) {
+          state->average[i] += (blocks_[b][k] - state->average[i]) / state->averaged;
+        }
+      }
+    }
     state->iteration = t + 1;
     if (after_step && !after_step(info, *state)) return;
+  }
+  if (state->averaged > 0) {
+    int i = 0;
+    for (size_t b = 0; b < blocks_.size(); ++b) {
+      for (int k = 0; k < sizes_[b]; ++k, ++i) blocks_[b][k] = state->average[i];
+    }
   }
 }
 

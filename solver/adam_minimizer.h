@@ -24,6 +24,11 @@ struct AdamOptions {
   // Per-scalar multiplier of the learning rate (per-group rates), in the order of the free
   // blocks' scalars; empty: 1 for all.
   std::vector<double> scale;
+  // Iterate averaging (Polyak & Juditsky 1992): the last `average_tail` fraction of the
+  // max_iterations iterates are averaged, and the average replaces the last iterate when the
+  // run completes. With Monte Carlo gradients the iterates scatter around the optimum at a
+  // spread set by the learning rate; their mean is far closer to it. 0: off.
+  double average_tail = 0.5;
   int minibatch = 0;  // residual blocks per step; 0: all
   uint64_t seed = 1;  // of the minibatch draws
 };
@@ -32,13 +37,15 @@ struct AdamOptions {
 struct AdamState {
   int iteration = 0;  // steps taken
   std::vector<double> m, v;
+  int averaged = 0;             // iterates in `average` so far
+  std::vector<double> average;  // running mean of the iterates after the averaged steps
 };
 
 struct AdamIteration {
-  int iteration = 0;      // index of this step (0-based)
-  double cost = 0;        // ½ Σ r² over the evaluated blocks, scaled to all blocks
+  int iteration = 0;  // index of this step (0-based)
+  double cost = 0;    // ½ Σ r² over the evaluated blocks, scaled to all blocks
   double gradient_norm = 0;
-  bool skipped = false;   // non-finite cost or gradient: no step taken
+  bool skipped = false;  // non-finite cost or gradient: no step taken
 };
 
 class AdamMinimizer {
@@ -53,8 +60,13 @@ class AdamMinimizer {
   std::function<void(int iteration)> before_evaluation;
   std::function<bool(const AdamIteration&, const AdamState&)> after_step;
 
-  // Runs until options.max_iterations steps have been taken in total (counting `state`'s).
+  // Runs until options.max_iterations steps have been taken in total (counting `state`'s);
+  // then, with averaging, stores the iterate average in the blocks. Returns early (iterate in
+  // the blocks, average in `state`) when after_step asks to stop.
   void Minimize(AdamState* state);
+
+  // First 0-based step whose resulting iterate enters the average.
+  int FirstAveragedStep() const;
 
   int num_free_scalars() const { return num_scalars_; }
 

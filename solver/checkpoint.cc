@@ -2,7 +2,6 @@
 
 #include <cmath>
 #include <filesystem>
-
 #include <nlohmann/json.hpp>
 
 #include "data/file_util.h"
@@ -54,7 +53,8 @@ bool WriteFitScene(const std::string& dir, const Scene& scene, const ParameterLa
     if (s->texture.empty()) return true;
     Image image(s->texture.width, s->texture.height, 3);
     for (size_t i = 0; i < s->texture.texels.size(); ++i) {
-      for (int c = 0; c < 3; ++c) image.pixels[3 * i + c] = static_cast<float>(s->texture.texels[i][c]);
+      for (int c = 0; c < 3; ++c)
+        image.pixels[3 * i + c] = static_cast<float>(s->texture.texels[i][c]);
     }
     if (!MakeDirectories(dir + "/textures", error)) return false;
     s->texture_file = "textures/" + name + "_absorption.exr";
@@ -71,7 +71,8 @@ bool WriteFitScene(const std::string& dir, const Scene& scene, const ParameterLa
 }
 
 bool WriteSolverState(const std::string& path, const SolverState& state, std::string* error) {
-  if (!AllFinite(state.u) || !AllFinite(state.adam.m) || !AllFinite(state.adam.v)) {
+  if (!AllFinite(state.u) || !AllFinite(state.adam.m) || !AllFinite(state.adam.v) ||
+      !AllFinite(state.adam.average)) {
     *error = "refusing to write a non-finite solver state to " + path;
     return false;
   }
@@ -83,7 +84,11 @@ bool WriteSolverState(const std::string& path, const SolverState& state, std::st
   j["stage_iteration"] = state.stage_iteration;
   j["seconds"] = state.seconds;
   j["u"] = state.u;  // nlohmann writes the shortest round-trip representation of each double
-  j["adam"] = {{"iteration", state.adam.iteration}, {"m", state.adam.m}, {"v", state.adam.v}};
+  j["adam"] = {{"iteration", state.adam.iteration},
+               {"m", state.adam.m},
+               {"v", state.adam.v},
+               {"averaged", state.adam.averaged},
+               {"average", state.adam.average}};
   return WriteFileAtomic(path, j.dump(1) + "\n", error);
 }
 
@@ -106,6 +111,9 @@ bool ReadSolverState(const std::string& path, SolverState* state, std::string* e
     s.adam.iteration = j.at("adam").at("iteration").get<int>();
     s.adam.m = j.at("adam").at("m").get<std::vector<double>>();
     s.adam.v = j.at("adam").at("v").get<std::vector<double>>();
+    // Absent in states written before iterate averaging existed.
+    s.adam.averaged = j.at("adam").value("averaged", 0);
+    s.adam.average = j.at("adam").value("average", std::vector<double>());
     *state = std::move(s);
     return true;
   } catch (const nlohmann::json::exception& e) {

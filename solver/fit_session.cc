@@ -2,8 +2,8 @@
 
 #include <glog/logging.h>
 
-#include <csignal>
 #include <cmath>
+#include <csignal>
 #include <cstdio>
 #include <fstream>
 #include <limits>
@@ -36,11 +36,13 @@ void InstallStopHandlers() {
   std::signal(SIGTERM, HandleStopSignal);
 }
 
-FitSession::FitSession(const Scene& original, SceneEvaluator* evaluator,
-                       std::vector<int> training, std::vector<int> holdout,
-                       const FitOptions& options)
-    : original_(original), evaluator_(evaluator), training_(std::move(training)),
-      holdout_(std::move(holdout)), options_(options) {
+FitSession::FitSession(const Scene& original, SceneEvaluator* evaluator, std::vector<int> training,
+                       std::vector<int> holdout, const FitOptions& options)
+    : original_(original),
+      evaluator_(evaluator),
+      training_(std::move(training)),
+      holdout_(std::move(holdout)),
+      options_(options) {
   evaluator_->set_normaliser(std::max(1.0, evaluator_->CountValid(training_)));
   holdout_normaliser_ = std::max(1.0, evaluator_->CountValid(holdout_));
   base_seed_ = evaluator_->options().render.seed == 0 ? evaluator_->scene().render.seed
@@ -236,15 +238,14 @@ bool FitSession::RunAdamStage(int stage, bool* interrupted, std::string* error) 
     AppendRow(stage, train, holdout, evaluator_->Unconstrained());
     ++state_.iteration;
     if (it.skipped) {
-      LOG(WARNING) << "iteration " << it.iteration
-                   << ": non-finite loss or gradient; step skipped";
+      LOG(WARNING) << "iteration " << it.iteration << ": non-finite loss or gradient; step skipped";
     }
     if (options_.progress) {
       char per_it[32];
       std::snprintf(per_it, sizeof(per_it), " %.2f s/it", bar.Elapsed() / (s.iteration - first));
-      bar.Update(s.iteration, "loss " + FormatLoss(train) +
-                                  (std::isfinite(holdout) ? " held-out " + FormatLoss(holdout) : "") +
-                                  per_it);
+      bar.Update(s.iteration,
+                 "loss " + FormatLoss(train) +
+                     (std::isfinite(holdout) ? " held-out " + FormatLoss(holdout) : "") + per_it);
     }
     // The evaluator follows the stepped parameters so that checkpoints write them.
     evaluator_->SetUnconstrained(problem_->u().data());
@@ -263,6 +264,8 @@ bool FitSession::RunAdamStage(int stage, bool* interrupted, std::string* error) 
   };
   state_.adam.iteration = state_.stage_iteration;
   minimizer.Minimize(&state_.adam);
+  // A completed stage leaves the iterate average in the blocks: the evaluator follows.
+  evaluator_->SetUnconstrained(problem_->u().data());
   if (options_.progress) std::fputc('\n', stderr);
   return !write_failed;
 }
@@ -325,8 +328,8 @@ bool FitSession::RunLineSearchStage(int stage, bool* interrupted, std::string* e
     if (options_.progress) {
       bar.Update(std::min(s.iteration, remaining),
                  "loss " + FormatLoss(2 * s.cost) +
-                     (std::isfinite(holdout) ? " held-out " + FormatLoss(holdout) : "") +
-                     " step " + FormatLoss(s.step_size));
+                     (std::isfinite(holdout) ? " held-out " + FormatLoss(holdout) : "") + " step " +
+                     FormatLoss(s.step_size));
     }
     const bool stop = g_stop_requested.load();
     if (stop || (s.iteration > 0 && state_.iteration % options_.checkpoint_every == 0)) {

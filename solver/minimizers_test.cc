@@ -94,17 +94,19 @@ TEST(AdamMinimizerTest, ResumingFromAStateContinuesBitForBit) {
   options.max_iterations = 200;
   options.minibatch = 1;
   AnalyticProblem straight;
-  AdamMinimizer a(&straight.problem, {straight.x.data(), straight.x.data() + 2},
-                  straight.residuals, options);
+  AdamMinimizer a(&straight.problem, {straight.x.data(), straight.x.data() + 2}, straight.residuals,
+                  options);
   AdamState sa;
   a.Minimize(&sa);
 
+  // Interrupted inside the averaged tail (steps 100..199), as a kill after a checkpoint.
   AnalyticProblem split;
-  AdamOptions half = options;
-  half.max_iterations = 77;
-  AdamMinimizer b(&split.problem, {split.x.data(), split.x.data() + 2}, split.residuals, half);
+  AdamMinimizer b(&split.problem, {split.x.data(), split.x.data() + 2}, split.residuals, options);
+  b.after_step = [](const AdamIteration& it, const AdamState&) { return it.iteration < 136; };
   AdamState sb;
   b.Minimize(&sb);
+  ASSERT_EQ(sb.iteration, 137);
+  ASSERT_EQ(sb.averaged, 37);
   // "Resume": a new minimizer on a copy of the stored values and state.
   AnalyticProblem resumed;
   resumed.x = split.x;
@@ -116,6 +118,43 @@ TEST(AdamMinimizerTest, ResumingFromAStateContinuesBitForBit) {
   EXPECT_EQ(resumed.x, straight.x);
   EXPECT_EQ(sc.m, sa.m);
   EXPECT_EQ(sc.v, sa.v);
+  EXPECT_EQ(sc.average, sa.average);
+}
+
+TEST(AdamMinimizerTest, ReturnsTheMeanOfTheTailIterates) {
+  AnalyticProblem p;
+  AdamOptions options;
+  options.max_iterations = 40;
+  options.average_tail = 0.25;  // steps 30..39
+  options.minibatch = 1;        // a stochastic gradient: the iterates keep moving
+  AdamMinimizer adam(&p.problem, {p.x.data(), p.x.data() + 2}, p.residuals, options);
+  EXPECT_EQ(adam.FirstAveragedStep(), 30);
+  std::vector<double> sum(p.x.size(), 0.0), last;
+  adam.after_step = [&](const AdamIteration& it, const AdamState&) {
+    if (it.iteration >= 30) {
+      for (size_t i = 0; i < sum.size(); ++i) sum[i] += p.x[i];
+    }
+    last.assign(p.x.begin(), p.x.end());
+    return true;
+  };
+  AdamState state;
+  adam.Minimize(&state);
+  EXPECT_EQ(state.averaged, 10);
+  for (size_t i = 0; i < sum.size(); ++i) EXPECT_NEAR(p.x[i], sum[i] / 10, 1e-12);
+  EXPECT_NE(std::vector<double>(p.x.begin(), p.x.end()), last);
+
+  // Off: the last iterate is returned.
+  AnalyticProblem q;
+  options.average_tail = 0;
+  AdamMinimizer plain(&q.problem, {q.x.data(), q.x.data() + 2}, q.residuals, options);
+  plain.after_step = [&](const AdamIteration&, const AdamState&) {
+    last.assign(q.x.begin(), q.x.end());
+    return true;
+  };
+  AdamState s2;
+  plain.Minimize(&s2);
+  EXPECT_EQ(s2.averaged, 0);
+  EXPECT_EQ(std::vector<double>(q.x.begin(), q.x.end()), last);
 }
 
 TEST(AdamMinimizerTest, StopsWhenTheHookSaysSoAndSkipsNonFiniteSteps) {

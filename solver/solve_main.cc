@@ -14,17 +14,20 @@
 #include "data/file_util.h"
 #include "data/scene.h"
 #include "data/scene_parameters.h"
+#include "render/progress_bar.h"
 #include "solver/convergence_plot.h"
 #include "solver/fit_report.h"
 #include "solver/fit_session.h"
 #include "solver/grid_search_init.h"
+#include "solver/parameter_covariance.h"
+#include "solver/photo_problem.h"
 #include "solver/scene_evaluator.h"
 #include "solver/side_by_side.h"
-#include "render/progress_bar.h"
 
 DEFINE_string(scene, "", "Capture to fit (ivory.scene/1 with photos), e.g. capture/scene.json.");
 DEFINE_string(out, "", "Output folder: fit.json, convergence.csv/.png, compare/*.png.");
-DEFINE_string(optimizer, "adam", "adam (ours, stochastic) or a Ceres line search: lbfgs, ncg, bfgs.");
+DEFINE_string(optimizer, "adam",
+              "adam (ours, stochastic) or a Ceres line search: lbfgs, ncg, bfgs.");
 DEFINE_int32(iterations, 60, "Iterations in all (split over the stages with --staged).");
 DEFINE_int32(spp, 8, "Samples per pixel of the image pass.");
 DEFINE_int32(gradient_spp, 0, "Samples per pixel of the gradient pass (0: --spp).");
@@ -38,6 +41,14 @@ DEFINE_bool(resume, false, "Continue the run in --out from its solver_state.json
 DEFINE_string(dump_gradient, "",
               "With --iterations=0: write the loss and its gradient with respect to every "
               "physical parameter (nested like the scene file) to this JSON file, and exit.");
+DEFINE_string(standard_errors, "",
+              "With --iterations=0: estimate how well the fitted photos determine the --fit "
+              "parameters at the scene's values (standard errors from the photos' Monte Carlo "
+              "noise, see solver/parameter_covariance.h), write them to this JSON file, print a "
+              "table, and exit.");
+DEFINE_int32(photo_spp, 0,
+             "--standard_errors: samples per pixel the photos were rendered with (0: the "
+             "scene's render.spp).");
 DEFINE_int32(downsample, 1, "Fit at 1/K resolution (box-filtered photos and masks).");
 DEFINE_string(init, "literature",
               "Starting point: 'literature' (the scene's parameters) or 'grid' (paper §7 grid "
@@ -50,6 +61,10 @@ DEFINE_bool(staged, false,
             "--fit; --iterations split evenly.");
 DEFINE_double(learning_rate, 0.05, "Adam step size in the unconstrained variables.");
 DEFINE_double(lr_decay, 0.99, "Adam learning-rate decay per iteration.");
+DEFINE_double(average_tail, 0.5,
+              "Adam: average the iterates of this last fraction of each stage and return the "
+              "average (Polyak averaging; the Monte Carlo gradient noise scatters single "
+              "iterates). 0: return the last iterate.");
 DEFINE_int32(minibatch, 0, "Adam: photos per step (0: all training photos).");
 DEFINE_int32(checkpoint_every, 5, "Write fit.json and solver_state.json every N iterations.");
 DEFINE_int32(holdout_every, 1, "Evaluate the held-out photos every N iterations.");
@@ -105,7 +120,8 @@ std::vector<FitStage> MakeSchedule(const FitGroups& groups) {
   dentin.surface = false;
   std::vector<FitStage> stages = {{enamel, 0}, {dentin, 0}, {groups, 0}};
   const int n = static_cast<int>(stages.size());
-  for (int i = 0; i < n; ++i) stages[i].iterations = FLAGS_iterations / n + (i < FLAGS_iterations % n);
+  for (int i = 0; i < n; ++i)
+    stages[i].iterations = FLAGS_iterations / n + (i < FLAGS_iterations % n);
   return stages;
 }
 
@@ -127,27 +143,79 @@ int DumpGradient(SceneEvaluator* evaluator, const Scene& scene) {
   return 0;
 }
 
+int StandardErrors(const Scene& working, const std::vector<bool>& held, const FitGroups& groups) {
+  ParameterCovarianceOptions options;
+  options.photo_spp = FLAGS_photo_spp > 0 ? FLAGS_photo_spp : working.render.spp;
+  options.downsample = FLAGS_downsample;
+  options.max_depth = FLAGS_max_depth;
+  options.threads = FLAGS_threads;
+  options.seed = FLAGS_seed;
+  std::vector<int> training;
+  for (size_t i = 0; i < held.size(); ++i) {
+    if (!held[i]) training.push_back(static_cast<int>(i));
+  }
+  const std::vector<bool> free = PhotoProblem::FreeMask(LayoutOf(working), groups);
+  ParameterCovariance cov;
+  std::string error;
+  if (!EstimateParameterCovariance(working, training, free, options, &cov, &error)) {
+    return Fail(1, error);
+  }
+  nlohmann::json out = nlohmann::json::array();
+  std::printf("%-36s %12s %12s %9s  strongest correlation\n", "parameter", "value", "std. error",
+              "relative");
+  for (size_t i = 0; i < cov.parameters.size(); ++i) {
+    const std::string& partner = cov.names[cov.most_correlated[i]];
+    out.push_back({{"parameter", cov.names[i]},
+                   {"value", cov.values[i]},
+                   {"standard_error", cov.standard_error[i]},
+                   {"relative_error", cov.relative_error[i]},
+                   {"most_correlated", partner},
+                   {"correlation", cov.correlation[i]},
+                   {"identified", bool(cov.identified[i])},
+                   {"information_z", cov.information_z[i]}});
+    std::printf("%-36s %12.5g %12.4g %9.4f  %+.2f %s (information z %.1f)\n", cov.names[i].c_str(),
+                cov.values[i], cov.standard_error[i], cov.relative_error[i], cov.correlation[i],
+                partner.c_str(), cov.information_z[i]);
+  }
+  nlohmann::json doc = {{"photos", training.size()},
+                        {"photo_spp", options.photo_spp},
+                        {"downsample", options.downsample},
+                        {"seconds", cov.seconds},
+                        {"parameters", out}};
+  if (!WriteFileAtomic(FLAGS_standard_errors, doc.dump(2) + "\n", &error)) return Fail(1, error);
+  std::printf("standard errors of %zu parameters from %zu photos (%.1f s) written to %s\n",
+              cov.parameters.size(), training.size(), cov.seconds, FLAGS_standard_errors.c_str());
+  return 0;
+}
+
 int Main() {
   if (FLAGS_scene.empty()) return Fail(kExitBadInput, "--scene is required (see --help)");
   const bool dump = !FLAGS_dump_gradient.empty();
   if (dump && FLAGS_iterations != 0) {
     return Fail(kExitBadInput, "--dump_gradient needs --iterations=0");
   }
-  if (!dump && FLAGS_out.empty()) return Fail(kExitBadInput, "--out is required (see --help)");
+  const bool standard_errors = !FLAGS_standard_errors.empty();
+  if (standard_errors && (FLAGS_iterations != 0 || dump)) {
+    return Fail(kExitBadInput, "--standard_errors needs --iterations=0 and no --dump_gradient");
+  }
+  if (!dump && !standard_errors && FLAGS_out.empty())
+    return Fail(kExitBadInput, "--out is required (see --help)");
   if (FLAGS_optimizer != "adam" && FLAGS_optimizer != "lbfgs" && FLAGS_optimizer != "ncg" &&
       FLAGS_optimizer != "bfgs") {
-    return Fail(kExitBadInput, "--optimizer=" + FLAGS_optimizer + ": expected adam, lbfgs, ncg or bfgs");
+    return Fail(kExitBadInput,
+                "--optimizer=" + FLAGS_optimizer + ": expected adam, lbfgs, ncg or bfgs");
   }
   if (FLAGS_init != "literature" && FLAGS_init != "grid") {
     return Fail(kExitBadInput, "--init=" + FLAGS_init + ": expected literature or grid");
   }
   if (FLAGS_iterations < 0 || FLAGS_spp < 1 || FLAGS_gradient_spp < 0 || FLAGS_downsample < 1 ||
       FLAGS_checkpoint_every < 1 || FLAGS_minibatch < 0 || FLAGS_learning_rate <= 0 ||
-      FLAGS_lr_decay <= 0 || FLAGS_lr_decay > 1) {
+      FLAGS_lr_decay <= 0 || FLAGS_lr_decay > 1 || FLAGS_average_tail < 0 ||
+      FLAGS_average_tail > 1) {
     return Fail(kExitBadInput,
                 "out of range: need --iterations >= 0, --spp >= 1, --gradient_spp >= 0, "
                 "--downsample >= 1, --checkpoint_every >= 1, --minibatch >= 0, "
-                "--learning_rate > 0, 0 < --lr_decay <= 1");
+                "--learning_rate > 0, 0 < --lr_decay <= 1, 0 <= --average_tail <= 1");
   }
   std::string error;
   FitGroups groups;
@@ -170,6 +238,7 @@ int Main() {
   if (!DownsampleScene(scene, FLAGS_downsample, &working, &error)) {
     return Fail(kExitBadInput, "--downsample=" + std::to_string(FLAGS_downsample) + ": " + error);
   }
+  if (standard_errors) return StandardErrors(working, held, groups);
   if (FLAGS_init == "grid" && !FLAGS_resume) {
     GridSearchOptions grid;
     grid.total_points = FLAGS_grid_points;
@@ -184,9 +253,9 @@ int Main() {
     if (!GridSearchInitialization(working, grid, &result, &error)) return Fail(1, error);
     ApplyGridSearchResult(result, &working);
     ApplyGridSearchResult(result, &scene);
-    LOG(INFO) << "grid search (" << result.points << " points, " << result.seconds
-              << " s): albedo " << result.albedo.transpose() << ", sigma_t "
-              << result.sigma_t.transpose() << ", g " << result.g.transpose();
+    LOG(INFO) << "grid search (" << result.points << " points, " << result.seconds << " s): albedo "
+              << result.albedo.transpose() << ", sigma_t " << result.sigma_t.transpose() << ", g "
+              << result.g.transpose();
   }
 
   SceneEvaluatorOptions eopts;
@@ -207,6 +276,7 @@ int Main() {
   fopts.schedule = MakeSchedule(groups);
   fopts.adam.learning_rate = FLAGS_learning_rate;
   fopts.adam.decay = FLAGS_lr_decay;
+  fopts.adam.average_tail = FLAGS_average_tail;
   fopts.adam.minibatch = FLAGS_minibatch;
   fopts.checkpoint_every = FLAGS_checkpoint_every;
   fopts.holdout_every = FLAGS_holdout_every;
@@ -215,16 +285,17 @@ int Main() {
   fopts.progress = FLAGS_progress;
   LOG(INFO) << FLAGS_scene << ": " << training.size() << " photos fitted, " << holdout.size()
             << " held out, " << working.cameras[0].width << "x" << working.cameras[0].height
-            << " px (1/" << FLAGS_downsample << "), " << evaluator.layout().size()
-            << " parameters";
+            << " px (1/" << FLAGS_downsample << "), " << evaluator.layout().size() << " parameters";
 
   InstallStopHandlers();
   FitSession session(scene, &evaluator, training, holdout, fopts);
   bool interrupted = false;
   if (!session.Run(&interrupted, &error)) return Fail(1, error);
   if (interrupted) {
-    std::fprintf(stderr, "ivory_solve: stopped; %s/fit.json and solver_state.json hold the last "
-                         "iterate (continue with --resume)\n", FLAGS_out.c_str());
+    std::fprintf(stderr,
+                 "ivory_solve: stopped; %s/fit.json and solver_state.json hold the last "
+                 "iterate (continue with --resume)\n",
+                 FLAGS_out.c_str());
     return kExitInterrupted;
   }
 
@@ -245,8 +316,8 @@ int Main() {
     // The comparison renders use more samples than the fit, so that what differs is the fit.
     evaluator.set_spp(std::max(FLAGS_compare_spp, FLAGS_spp));
     const int width = working.cameras[0].width;
-    const int upscale = FLAGS_compare_upscale > 0 ? FLAGS_compare_upscale
-                                                  : std::max(1, 256 / std::max(1, width));
+    const int upscale =
+        FLAGS_compare_upscale > 0 ? FLAGS_compare_upscale : std::max(1, 256 / std::max(1, width));
     for (int i = 0; i < evaluator.num_photos(); ++i) {
       const Photo& p = evaluator.scene().images[i];
       const PhotoEvaluation e = evaluator.EvaluatePhoto(i, false, true);
@@ -258,8 +329,7 @@ int Main() {
   }
   const ParameterLayout& layout = evaluator.layout();
   std::vector<double> truth;
-  const std::string truth_path =
-      (std::filesystem::path(scene.base_dir) / "truth.json").string();
+  const std::string truth_path = (std::filesystem::path(scene.base_dir) / "truth.json").string();
   if (std::filesystem::exists(truth_path)) {
     Scene truth_scene;
     SceneLoadOptions lo;
@@ -270,8 +340,7 @@ int Main() {
     }
   }
   std::printf("%s", FormatFitReport(layout, session.initial_physical(), session.final_physical(),
-                                    truth.empty() ? nullptr : &truth,
-                                    session.FreeMaskOfAllStages())
+                                    truth.empty() ? nullptr : &truth, session.FreeMaskOfAllStages())
                         .c_str());
   const ConvergenceRow& first = session.rows().front();
   const ConvergenceRow& last = session.rows().back();

@@ -10,10 +10,9 @@
 #include <cstdlib>
 #include <filesystem>
 #include <fstream>
+#include <nlohmann/json.hpp>
 #include <sstream>
 #include <thread>
-
-#include <nlohmann/json.hpp>
 
 #include "data/file_util.h"
 #include "data/scene.h"
@@ -48,8 +47,8 @@ class SolveCliTest : public ::testing::Test {
   static void SetUpTestSuite() {
     dir_ = new TempDir("solve-cli");
     const Result r = RunCommand(kSynth + " --out=" + dir_->path() +
-                         "/capture --cameras=1 --lights=3 --width=24 --height=18 --spp=4 "
-                         "--tooth_rings=16 --tooth_segments=16 --max_depth=8");
+                                "/capture --cameras=1 --lights=3 --width=24 --height=18 --spp=4 "
+                                "--tooth_rings=16 --tooth_segments=16 --max_depth=8");
     ASSERT_EQ(r.status, 0) << r.output;
   }
   static void TearDownTestSuite() { delete dir_; }
@@ -122,7 +121,11 @@ std::vector<double> StateU(const std::string& dir) {
 
 TEST_F(SolveCliTest, ResumeContinuesBitForBit) {
   const std::string a = dir_->path() + "/straight", b = dir_->path() + "/split";
-  const std::string args = Common() + " --optimizer=adam --minibatch=2 --checkpoint_every=2";
+  // Extending a finished run continues from the point it returned; with iterate averaging
+  // that is the tail's mean, not the last iterate, so the straight run differs by design.
+  // (Resuming an interrupted run inside the tail is bit for bit: minimizers_test.cc.)
+  const std::string args =
+      Common() + " --optimizer=adam --minibatch=2 --checkpoint_every=2 --average_tail=0";
   Result r = RunCommand(kSolve + args + " --out=" + a + " --iterations=6");
   ASSERT_EQ(r.status, 0) << r.output;
   r = RunCommand(kSolve + args + " --out=" + b + " --iterations=3");
@@ -175,8 +178,7 @@ TEST_F(SolveCliTest, SigtermLeavesAValidFit) {
   EXPECT_TRUE(LoadScene(out + "/fit.json", options, &fit, &error)) << error;
   // Nothing half-written is left behind.
   for (const auto& entry : std::filesystem::directory_iterator(out)) {
-    EXPECT_EQ(entry.path().filename().string().find(".tmp."), std::string::npos)
-        << entry.path();
+    EXPECT_EQ(entry.path().filename().string().find(".tmp."), std::string::npos) << entry.path();
   }
 }
 
