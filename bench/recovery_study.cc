@@ -47,11 +47,15 @@ DEFINE_string(out, "", "Output folder: RESULTS.md, convergence_adam_lbfgs_ncg.pn
 DEFINE_bool(quick, false,
             "Small study for the test: 32x24 px, 16 spp photos, 1 camera x 4 lights (one held "
             "out), short budgets, shortened ablation, no jaw, no grid start.");
-DEFINE_double(budget_seconds, 0, "Wall-clock budget per optimiser run (0: 1200 full, 25 quick).");
-DEFINE_double(ablation_seconds, 0, "Budget per ablation run (0: 600 full, 8 quick).");
+DEFINE_double(budget_seconds, 0, "Wall-clock budget per optimiser run (0: 200 full, 25 quick).");
+DEFINE_double(ablation_seconds, 0,
+              "Budget per ablation run and of the phase-known control (0: 120 full, 8 quick).");
 DEFINE_int32(photo_spp, 0, "Samples per pixel of the photos (0: 64 full, 16 quick).");
 DEFINE_int32(fit_spp, 8, "Samples per pixel of the solver's image and gradient passes.");
-DEFINE_int32(eval_spp, 0, "Samples per pixel of the final image-error renders (0: 64 / 32).");
+DEFINE_int32(eval_spp, 0, "Samples per pixel of the final image-error renders (0: 16).");
+DEFINE_int32(jaw_photo_spp, 32,
+             "Samples per pixel of the jaw's photos (and 1/4 of it for its "
+             "image-error renders).");
 DEFINE_int32(downsample, 0, "Fit at 1/K of the photos' resolution (0: 2 full, 1 quick).");
 DEFINE_int32(threads, 0, "Render threads (0: every core).");
 DEFINE_int32(holdout_every, 0, "Held-out loss every N iterations (0: 5 full, 1 quick).");
@@ -124,8 +128,12 @@ struct Capture {
   std::string description;
 };
 
+// Photos at `photo_spp` (0: cfg.photo_spp); an analysis that does not read the photos' pixels
+// (the standard errors) can take 1.
 bool MakeCapture(const std::string& name, const SyntheticCaptureOptions& o, int fitted_lights,
-                 const StudyConfig& cfg, const std::string& dir, Capture* c, std::string* error) {
+                 const StudyConfig& cfg, const std::string& dir, Capture* c, std::string* error,
+                 int photo_spp = 0) {
+  if (photo_spp <= 0) photo_spp = cfg.photo_spp;
   c->name = name;
   c->dir = dir;
   Scene capture;
@@ -137,7 +145,7 @@ bool MakeCapture(const std::string& name, const SyntheticCaptureOptions& o, int 
   for (size_t i = 0; i < c->truth.images.size(); ++i) {
     const Photo& photo = c->truth.images[i];
     RenderOptions ro;
-    ro.spp = cfg.photo_spp;
+    ro.spp = photo_spp;
     ro.max_depth = o.max_depth;
     ro.seed = ImageSeed(o.seed, i);
     ro.threads = cfg.threads;
@@ -167,8 +175,11 @@ bool MakeCapture(const std::string& name, const SyntheticCaptureOptions& o, int 
   c->holdout = c->held_lights;
   c->holdout.insert(c->holdout.end(), c->held_camera.begin(), c->held_camera.end());
   std::ostringstream d;
-  d << o.teeth << " tooth/teeth, " << o.cameras << " camera(s) x " << o.lights << " lights, "
-    << o.width << "x" << o.height << " px photos at " << cfg.photo_spp << " spp (seed " << o.seed
+  d << o.teeth << " tooth/teeth, " << o.cameras << " camera(s) x " << o.lights << " lights"
+    << (o.full_sphere_lights ? " on the whole sphere (transillumination)"
+                             : " on the frontal hemisphere")
+    << (o.teeth == 1 ? (o.backdrop ? ", grey backdrop" : ", no backdrop") : "") << ", " << o.width
+    << "x" << o.height << " px photos at " << photo_spp << " spp (seed " << o.seed
     << "); fitted: " << c->training.size() << " photos (lights 0.." << fitted_lights - 1
     << ", cameras other than \"right\"); held out: " << c->held_lights.size()
     << " photos of further lights, " << c->held_camera.size()
@@ -557,19 +568,19 @@ std::string FormatRelativeError(double e) {
   return std::isfinite(e) ? Fmt("%.4f", e) : std::string("not identified");
 }
 
-// Per free scalar: the standard errors the photos allow (at the fit's resolution and, when
-// given, at the photos' full resolution), and each optimiser's final relative error.
+// Per free scalar: the standard errors the photos allow (this capture, and the frontal rig),
+// and each optimiser's final relative error.
 std::string IdentifiabilitySection(const Capture& c, const std::vector<RunResult>& runs,
                                    const ParameterCovariance& fit_res,
-                                   const ParameterCovariance* full_res, int fit_jacobian_spp,
-                                   int full_jacobian_spp, const StudyConfig& cfg) {
+                                   const ParameterCovariance& frontal, int jacobian_spp,
+                                   const StudyConfig& cfg) {
   std::ostringstream md;
   const Camera& camera = c.scene.cameras[0];
   const double distance = camera.world_to_camera.col(3).norm();
   md << "**Standard errors from the photos' noise** (solver/parameter_covariance.h: the "
         "sandwich covariance A^-1 B A^-1 of the least-squares fit at the true parameters, A from "
         "cross products of two independent Jacobian renders at "
-     << fit_jacobian_spp
+     << jacobian_spp
      << " spp per photo, B from the photos' per-pixel variance measured by "
         "repeated renders and scaled to "
      << cfg.photo_spp
@@ -577,19 +588,17 @@ std::string IdentifiabilitySection(const Capture& c, const std::vector<RunResult
         "the photos' sensitivity to the parameter over the Jacobians' own noise (below 3, or "
         "loading on a direction without information: 'not identified'). Fitted photos at 1/"
      << cfg.downsample << " resolution (" << Fmt("%.1f", fit_res.seconds) << " s"
-     << (full_res ? "" : ")");
-  if (full_res) {
-    md << "); the last standard-error column repeats the analysis at the photos' full "
-          "resolution (Jacobians at "
-       << full_jacobian_spp << " spp, " << Fmt("%.1f", full_res->seconds) << " s)";
-  }
+     << "); the column 'frontal rig' repeats the analysis for the same tooth, cameras and "
+        "photo counts with the lights on the frontal hemisphere only and the grey backdrop "
+        "behind the tooth (the in-mouth setting of the jaw, "
+     << Fmt("%.1f", frontal.seconds) << " s)";
   md << ". One fitted pixel spans about " << Fmt("%.2f", distance / (camera.fx / cfg.downsample))
      << " mm on the tooth (camera " << Fmt("%.0f", distance) << " mm away).\n\n";
   md << "| parameter | truth | rel. std. error | information z | strongest correlation |";
-  if (full_res) md << " rel. std. error, full res. |";
+  md << " rel. std. error, frontal rig |";
   for (const RunResult& r : runs) md << " " << r.label << " error |";
   md << "\n|---|---|---|---|---|";
-  if (full_res) md << "---|";
+  md << "---|";
   for (size_t i = 0; i < runs.size(); ++i) md << "---|";
   md << "\n";
   std::vector<std::string> unidentified, weak, strong;
@@ -600,10 +609,10 @@ std::string IdentifiabilitySection(const Capture& c, const std::vector<RunResult
        << FormatRelativeError(fit_res.relative_error[k]) << " | "
        << Fmt("%.1f", fit_res.information_z[k]) << " | " << Fmt("%+.2f", fit_res.correlation[k])
        << " " << fit_res.names[fit_res.most_correlated[k]] << " |";
-    if (full_res) {
+    {
       double e = std::numeric_limits<double>::infinity();
-      for (size_t q = 0; q < full_res->parameters.size(); ++q) {
-        if (full_res->parameters[q] == i) e = full_res->relative_error[q];
+      for (size_t q = 0; q < frontal.parameters.size(); ++q) {
+        if (frontal.parameters[q] == i) e = frontal.relative_error[q];
       }
       md << " " << FormatRelativeError(e) << " |";
     }
@@ -646,27 +655,29 @@ std::string IdentifiabilitySection(const Capture& c, const std::vector<RunResult
     md << "| " << r.label << " | " << in3 << " / " << n << " | " << in10 << " / " << n << " |\n";
   }
   md << "\n";
-  md << "**Why, and what would make them identifiable (the model's physics; the numbers are "
-        "above).** Under point lights on the frontal hemisphere, a tooth is seen in reflection: "
-        "the dentin core is optically thick (sigma_t about 5-6 /mm, several mm deep, albedo "
-        "about 0.9), so the light it returns is set by its albedo (and phase function) and its "
-        "extinction only sets the diffusion length, a blur of a fraction of a millimetre at the "
-        "edges of the lit region; at the pixel footprint above that blur is within a pixel or "
-        "two and the photos' Monte Carlo noise hides it. The enamel is thin (optical thickness "
-        "about 1) and nearly clear, so its extinction changes how much of the dentin's colour "
-        "shows through, which a change of the dentin's extinction or of the albedos mimics: the "
-        "strongest correlations above name these trade-offs. The albedos and the dentin shape "
-        "change the colour of every lit pixel and are pinned down to fractions of a percent. "
-        "What would identify the extinctions: light that has crossed the tooth - lights behind "
-        "or beside it (transillumination through the incisal edge) or a dark background seen "
-        "through the edge - and pixels smaller than the transport mean free path (the full-"
-        "resolution column shows the gain from 2x finer pixels), or simply more photons: the "
-        "standard errors fall as one over the square root of photo spp x photos. With the "
-        "parameters not identified, the fitted values are set by the start and the optimiser's "
-        "noise, not by the photos; a prior on them (the literature spread) is the honest "
+  md << "**Why, and what would make a parameter identifiable (the model's physics; the numbers "
+        "are above).** Compare the two standard-error columns. Under the frontal rig a tooth is "
+        "seen in reflection only: the dentin core is optically thick (sigma_t about 5-6 /mm, "
+        "millimetres deep, albedo about 0.9), so the light it returns is set by its albedo (and "
+        "phase function), while its extinction only sets the diffusion length, a blur of a "
+        "fraction of a millimetre, comparable to the fitted pixel footprint above; the enamel is "
+        "thin (optical "
+        "thickness about 1) and nearly clear, so its extinction changes how much of the "
+        "dentin's colour shows through, which a change of the dentin's extinction or of the "
+        "albedos mimics (the strongest correlations name these trade-offs). With lights behind "
+        "and beside the tooth, light that has crossed the crown reaches the cameras attenuated "
+        "by exp(-sigma_t d) over known thicknesses d, which separates the extinctions from the "
+        "albedos. So for an in-mouth capture (lights in front only), what would make the "
+        "extinctions identifiable: transillumination (a light behind the teeth, or a dark "
+        "background seen through the incisal edge), pixels smaller than the diffusion length, "
+        "or more photons: standard errors fall as one over the square root of photo spp x "
+        "photos. A parameter that is not identified is set by the start and the optimiser's "
+        "noise, not by the photos; a prior on it (the literature spread) is then the honest "
         "estimate. The phase functions (beta, g1, g2) are not fitted here (held at the "
         "literature values while the truth perturbs them by up to 0.05): the fitted extinctions "
-        "and albedos absorb that mismatch.\n\n";
+        "and albedos absorb that mismatch, a bias the standard errors do not include; the "
+        "column 'adam, phase known' (the same Adam run with the true phase functions given) "
+        "measures it.\n\n";
   return md.str();
 }
 
@@ -750,11 +761,11 @@ int Main(const std::string& command) {
   cfg.quick = FLAGS_quick;
   cfg.photo_spp = FLAGS_photo_spp > 0 ? FLAGS_photo_spp : (cfg.quick ? 16 : 64);
   cfg.fit_spp = FLAGS_fit_spp;
-  cfg.eval_spp = FLAGS_eval_spp > 0 ? FLAGS_eval_spp : (cfg.quick ? 32 : 64);
+  cfg.eval_spp = FLAGS_eval_spp > 0 ? FLAGS_eval_spp : 16;
   cfg.downsample = FLAGS_downsample > 0 ? FLAGS_downsample : (cfg.quick ? 1 : 2);
   cfg.holdout_every = FLAGS_holdout_every > 0 ? FLAGS_holdout_every : (cfg.quick ? 1 : 5);
-  cfg.budget = FLAGS_budget_seconds > 0 ? FLAGS_budget_seconds : (cfg.quick ? 25 : 1200);
-  cfg.ablation_budget = FLAGS_ablation_seconds > 0 ? FLAGS_ablation_seconds : (cfg.quick ? 8 : 600);
+  cfg.budget = FLAGS_budget_seconds > 0 ? FLAGS_budget_seconds : (cfg.quick ? 25 : 200);
+  cfg.ablation_budget = FLAGS_ablation_seconds > 0 ? FLAGS_ablation_seconds : (cfg.quick ? 8 : 120);
   cfg.threads = FLAGS_threads;
   if (cfg.fit_spp < 1) return Fail("--fit_spp must be >= 1");
   const std::string out = FLAGS_out;
@@ -788,12 +799,19 @@ int Main(const std::string& command) {
     so.width = 128;
     so.height = 96;
   }
+  // An extracted tooth can be lit from every side: lights on the whole sphere and no backdrop
+  // (it would shadow the lights behind). Light that has crossed the tooth is what identifies
+  // the extinctions; the Identifiability section compares the frontal rig of the jaw.
+  so.full_sphere_lights = true;
+  so.backdrop = false;
   Capture single;
   if (!MakeCapture("single incisor", so, fitted_lights, cfg, out + "/single/capture", &single,
                    &error)) {
     return Fail(error);
   }
+  // The truth has a surface absorption layer (synthetic_capture.h), so the study fits it too.
   FitGroups groups;  // enamel, dentin, shape
+  groups.surface = true;
   std::vector<StartRuns> starts;
   std::vector<std::string> start_names = {"literature"};
   if (!cfg.quick && FLAGS_grid_start) start_names.push_back("grid");
@@ -848,6 +866,28 @@ int Main(const std::string& command) {
     md << OptimiserSection(single, sr.runs, timing, truth_images, cfg, plot);
   }
 
+  // ---- Control: Adam from the literature start but with the truth's phase functions (held,
+  // as in every run): the difference to the literature-start Adam run is the bias that the
+  // phase mismatch causes in the fitted parameters.
+  RunResult control;
+  {
+    Scene phase_known = single.scene;
+    const ParameterLayout layout = LayoutOf(phase_known);
+    std::vector<double> x = PackParameters(phase_known, layout);
+    for (int i = 0; i < layout.size(); ++i) {
+      const ParameterKind k = layout.kind(i);
+      if (k == ParameterKind::kBeta || k == ParameterKind::kG) x[i] = single.truth_physical[i];
+    }
+    UnpackParameters(x, layout, &phase_known);
+    control.label = "adam, phase known";
+    if (!RunFit(single, phase_known, "adam", groups, cfg.ablation_budget, timing.PerIteration(cfg),
+                cfg, out + "/single/control_phase_known", &control, &error)) {
+      return Fail(error);
+    }
+  }
+  std::vector<RunResult> checked_runs = starts[0].runs;
+  checked_runs.push_back(control);
+
   // ---- Fig. 9 ablation: Adam, literature start, growing sets of fitted groups.
   md << "## Fig. 9 ablation (single incisor, Adam, literature start)\n\nCommand: `" << command
      << "` (" << date << ")\n\n";
@@ -884,14 +924,23 @@ int Main(const std::string& command) {
   if (cfg.quick || !FLAGS_jaw) {
     md << "Skipped in this run (" << (cfg.quick ? "--quick" : "--nojaw") << "): no figures.\n\n";
   } else {
+    // Smaller photos at fewer spp than the incisor's: a jaw photo costs about 15 times as
+    // much to render (every pixel sees a tooth, the gums or the cavity).
+    StudyConfig jaw_cfg = cfg;
+    jaw_cfg.photo_spp = FLAGS_jaw_photo_spp;
+    jaw_cfg.eval_spp = std::max(1, FLAGS_jaw_photo_spp / 4);
     SyntheticCaptureOptions jo;
     jo.teeth = 14;
     jo.seed = FLAGS_seed;
-    jo.spp = cfg.photo_spp;
+    jo.spp = jaw_cfg.photo_spp;
     jo.cameras = 3;
     jo.lights = 14;
+    jo.width = 96;
+    jo.height = 72;
     Capture jaw;
-    if (!MakeCapture("jaw", jo, 9, cfg, out + "/jaw/capture", &jaw, &error)) return Fail(error);
+    if (!MakeCapture("jaw", jo, 9, jaw_cfg, out + "/jaw/capture", &jaw, &error)) {
+      return Fail(error);
+    }
     Scene working;
     if (!DownsampleScene(jaw.scene, cfg.downsample, &working, &error)) return Fail(error);
     SceneEvaluatorOptions eo;
@@ -900,12 +949,12 @@ int Main(const std::string& command) {
     SceneEvaluator evaluator(working, eo);
     evaluator.set_normaliser(std::max(1.0, evaluator.CountValid(jaw.training)));
     const EvaluationTiming jaw_timing = TimeEvaluation(&evaluator, jaw);
-    const ImageErrors jaw_truth = EvaluateImages(jaw, jaw.truth_physical, cfg);
+    const ImageErrors jaw_truth = EvaluateImages(jaw, jaw.truth_physical, jaw_cfg);
     std::vector<RunResult> runs;
     for (const char* opt : kOptimizers) {
       RunResult r;
       r.label = opt;
-      if (!RunFit(jaw, jaw.scene, opt, groups, cfg.budget, jaw_timing.PerIteration(cfg), cfg,
+      if (!RunFit(jaw, jaw.scene, opt, groups, cfg.budget, jaw_timing.PerIteration(cfg), jaw_cfg,
                   out + "/jaw/literature_" + opt, &r, &error)) {
         return Fail(error);
       }
@@ -918,30 +967,39 @@ int Main(const std::string& command) {
     }
     md << "Capture: " << jaw.description << " (`" << jaw.dir
        << "`); every tooth has its own parameters, fitted jointly; medians pool all teeth.\n\n"
-       << OptimiserSection(jaw, runs, jaw_timing, jaw_truth, cfg,
+       << OptimiserSection(jaw, runs, jaw_timing, jaw_truth, jaw_cfg,
                            "convergence_jaw_adam_lbfgs_ncg.png");
   }
 
-  const bool full_resolution_analysis = !cfg.quick && cfg.downsample > 1;
-  const int fit_jacobian_spp = cfg.quick ? 16 : 128, full_jacobian_spp = 64;
-  ParameterCovariance fit_res, full_res;
+  // ---- Standard errors: this capture, and the same tooth under the frontal rig (lights on
+  // the frontal hemisphere, grey backdrop), whose photos the analysis renders at 1 spp only
+  // (it reads their masks, not their pixels).
+  const int jacobian_spp = cfg.quick ? 16 : 128;
+  ParameterCovariance fit_res, frontal_res;
+  if (!AnalyseIdentifiability(single, groups, cfg.downsample, jacobian_spp, cfg, &fit_res,
+                              &error)) {
+    return Fail(error);
+  }
   {
-    if (!AnalyseIdentifiability(single, groups, cfg.downsample, fit_jacobian_spp, cfg, &fit_res,
+    SyntheticCaptureOptions fo = so;
+    fo.full_sphere_lights = false;
+    fo.backdrop = true;
+    Capture frontal;
+    if (!MakeCapture("single incisor, frontal rig", fo, fitted_lights, cfg,
+                     out + "/single/capture_frontal_rig", &frontal, &error, 1) ||
+        !AnalyseIdentifiability(frontal, groups, cfg.downsample, jacobian_spp, cfg, &frontal_res,
                                 &error)) {
-      return Fail(error);
-    }
-    if (full_resolution_analysis &&
-        !AnalyseIdentifiability(single, groups, 1, full_jacobian_spp, cfg, &full_res, &error)) {
       return Fail(error);
     }
   }
   md << "## Acceptance checks (single incisor, literature start)\n\nCommand: `" << command << "` ("
      << date << ")\n\n"
-     << AcceptanceSection(single, starts[0].runs, fit_res, cfg.quick);
+     << "The last row is the control run: Adam from the literature start with the true phase "
+        "functions given ("
+     << cfg.ablation_budget << " s budget).\n\n"
+     << AcceptanceSection(single, checked_runs, fit_res, cfg.quick);
   md << "## Identifiability\n\nCommand: `" << command << "` (" << date << ")\n\n"
-     << IdentifiabilitySection(single, starts[0].runs, fit_res,
-                               full_resolution_analysis ? &full_res : nullptr, fit_jacobian_spp,
-                               full_jacobian_spp, cfg);
+     << IdentifiabilitySection(single, checked_runs, fit_res, frontal_res, jacobian_spp, cfg);
 
   md << "---\nTotal wall time of this invocation: " << Fmt("%.1f", elapsed()) << " s.\n";
   if (!WriteFileAtomic(out + "/RESULTS.md", md.str(), &error)) return Fail(error);

@@ -3,6 +3,7 @@
 #include <Eigen/Geometry>
 #include <algorithm>
 #include <cmath>
+#include <numeric>
 #include <string>
 
 namespace ivory {
@@ -111,12 +112,28 @@ bool MakeLights(const RigOptions& options, const Eigen::Vector3d& target,
   const int n = options.lights;
   const int digits = std::max(2, static_cast<int>(std::to_string(n - 1).size()));
   const double golden = M_PI * (3.0 - std::sqrt(5.0));
+  // Full sphere: light i is spiral point (i * stride) mod n, the stride the integer nearest
+  // n / golden ratio that is coprime to n, so consecutive lights jump between the hemispheres.
+  int stride = 1;
+  if (options.full_sphere && n > 2) {
+    const int near = std::max(1, static_cast<int>(std::lround(n * 0.6180339887498949)));
+    for (int d = 0; d < n; ++d) {
+      for (int candidate : {near + d, near - d}) {
+        if (candidate >= 1 && candidate < n && std::gcd(candidate, n) == 1) {
+          stride = candidate;
+          d = n;
+          break;
+        }
+      }
+    }
+  }
   lights->clear();
   for (int i = 0; i < n; ++i) {
-    // cos(theta) from the +z axis uniform in (0, 1]: equal solid angle per light.
-    const double ct = 1.0 - (i + 0.5) / n;
+    const int j = static_cast<int>((static_cast<int64_t>(i) * stride) % n);
+    // cos(theta) from the +z axis uniform in (0, 1] (or (-1, 1]): equal solid angle per light.
+    const double ct = options.full_sphere ? 1.0 - 2.0 * (j + 0.5) / n : 1.0 - (j + 0.5) / n;
     const double st = std::sqrt(std::max(0.0, 1.0 - ct * ct));
-    const double phi = golden * i;
+    const double phi = golden * j;
     PointLight light;
     std::string number = std::to_string(i);
     light.name = "L" + std::string(digits - std::min<int>(digits, number.size()), '0') + number;

@@ -20,6 +20,10 @@ struct RigOptions {
   double side_angle_deg = 27.5;    // the side cameras' azimuth about the vertical axis
   double fill = 0.85;              // the fitted points span this fraction of the frame
   int lights = 54;
+  // Lights on the whole sphere (transillumination: lights behind the teeth too) instead of the
+  // frontal hemisphere. Their order then alternates between the hemispheres, so that any
+  // leading subset of L00, L01, ... lights the teeth from both sides.
+  bool full_sphere = false;
   double light_distance = 1000.0;  // mm from the target
   // Radiant intensity per channel; 0 picks I = target * pi * r^2 / albedo, the intensity at
   // which a Lambertian surface of `reference_albedo` facing a light at distance r has radiance
@@ -54,8 +58,9 @@ bool MakeCameras(const RigOptions& options, const Eigen::Vector3d& target,
                  std::string* error);
 
 // Point lights "L00", "L01", ... on the sphere of radius light_distance around `target`,
-// restricted to its frontal hemisphere (z > target.z, toward the cameras): a Fibonacci
-// (golden-angle) spiral, uniform in solid angle. Names have at least two digits.
+// restricted to its frontal hemisphere (z > target.z, toward the cameras) unless
+// options.full_sphere: a Fibonacci (golden-angle) spiral, uniform in solid angle. Names have at
+// least two digits.
 bool MakeLights(const RigOptions& options, const Eigen::Vector3d& target,
                 std::vector<PointLight>* lights, std::string* error);
 

@@ -19,6 +19,12 @@ DEFINE_string(out, "",
 DEFINE_int32(teeth, 1, "1: one maxillary central incisor before a grey backdrop; 14: upper jaw.");
 DEFINE_int32(cameras, 3, "Cameras: 1 (center), 2 (+left), 3 (+right).");
 DEFINE_int32(lights, 54, "Point lights on the frontal hemisphere, 1 m away.");
+DEFINE_bool(full_sphere_lights, false,
+            "Lights on the whole sphere instead (transillumination; consecutive lights "
+            "alternate between the hemispheres).");
+DEFINE_bool(backdrop, true,
+            "--teeth=1: the grey backdrop behind the tooth (turn it off with "
+            "--full_sphere_lights, or it shadows the lights behind).");
 DEFINE_int32(width, 128, "Image width, pixels.");
 DEFINE_int32(height, 96, "Image height, pixels.");
 DEFINE_int32(spp, 64, "Samples per pixel of the photos (also the scenes' render.spp).");
@@ -58,6 +64,8 @@ int Main() {
   o.teeth = FLAGS_teeth;
   o.cameras = FLAGS_cameras;
   o.lights = FLAGS_lights;
+  o.full_sphere_lights = FLAGS_full_sphere_lights;
+  o.backdrop = FLAGS_backdrop;
   o.width = FLAGS_width;
   o.height = FLAGS_height;
   o.spp = FLAGS_spp;

@@ -193,13 +193,16 @@ bool BuildSyntheticCapture(const SyntheticCaptureOptions& options, Scene* captur
     const ToothShape shape = MakeTooth(ToothType::kCentralIncisor, tooth_options);
     s.teeth.push_back(MakeToothEntry("11", shape));
     fit = shape.enamel.positions;  // without gums the root is in view
+  }
+  if (options.teeth == 1 && options.backdrop) {
     DiffuseObject backdrop;
     backdrop.name = "backdrop";
     backdrop.mesh_file = MeshFile("backdrop");
     backdrop.albedo = Rgb::Constant(0.5);
     backdrop.mesh = MakeBox({-60.0, -60.0, -25.0}, {60.0, 60.0, -22.0});
     s.diffuse.push_back(backdrop);
-  } else {
+  }
+  if (options.teeth != 1) {
     JawOptions jaw_options;
     jaw_options.tooth = tooth_options;
     const JawLayout jaw = MakeUpperJaw(jaw_options);
@@ -240,6 +243,7 @@ bool BuildSyntheticCapture(const SyntheticCaptureOptions& options, Scene* captur
   rig.camera_distance = options.camera_distance;
   rig.side_angle_deg = options.camera_side_angle_deg;
   rig.lights = options.lights;
+  rig.full_sphere = options.full_sphere_lights;
   rig.light_distance = options.light_distance;
   rig.light_intensity = options.light_intensity;
   if (!MakeCameras(rig, target, fit, &s.cameras, error) ||

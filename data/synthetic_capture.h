@@ -14,9 +14,10 @@
 //
 // Contents:
 //   --teeth=1   one maxillary central incisor "11" (canonical frame of tooth_geometry.h = world),
-//               no gums, and a grey Lambertian backdrop "backdrop" (closed 3 mm slab, albedo 0.5,
-//               the same in scene and truth: a calibrated grey card) 22 mm behind the tooth's
-//               cervical centre, so the silhouette has something lit behind it;
+//               no gums, and (unless backdrop = false) a grey Lambertian backdrop "backdrop"
+//               (closed 3 mm slab, albedo 0.5, the same in scene and truth: a calibrated grey
+//               card) 22 mm behind the tooth's cervical centre, so the silhouette has something
+//               lit behind it;
 //   --teeth=14  the upper jaw of jaw_layout.h: teeth "11".."17", "21".."27" (FDI), gums "upper",
 //               and the dark oral-cavity slab "cavity" behind the arch.
 // Files (relative to the capture folder): meshes/NAME_enamel.obj, meshes/NAME_dentin.obj,
@@ -64,6 +65,11 @@ struct SyntheticCaptureOptions {
   double camera_side_angle_deg = 27.5;
   double light_distance = 1000.0;
   double light_intensity = 0.0;  // 0: chosen for ~0.4 linear radiance on a lit tooth
+  // Lights on the whole sphere, alternating between the hemispheres (capture_rig.h): light
+  // that has crossed the tooth shows its extinction. With one tooth, turn the backdrop off, or
+  // it shadows the lights behind.
+  bool full_sphere_lights = false;
+  bool backdrop = true;  // --teeth=1 only
 };
 
 // Builds the capture (literature parameters, dentin weights 0) and its ground truth (same

@@ -124,6 +124,22 @@ TEST(SyntheticCaptureTest, SingleToothCaptureHasLiteratureStartAndPerturbedTruth
   EXPECT_EQ(t.dentin_modes[2].positions, start.dentin_modes[2].positions);
 }
 
+TEST(SyntheticCaptureTest, TransilluminationCaptureHasNoBackdropAndLightsBehind) {
+  SyntheticCaptureOptions o;
+  o.lights = 14;
+  o.full_sphere_lights = true;
+  o.backdrop = false;
+  const Scene capture = Build(o);
+  EXPECT_TRUE(capture.diffuse.empty());
+  ASSERT_EQ(capture.teeth.size(), 1u);
+  int behind = 0;
+  for (const PointLight& l : capture.lights) behind += l.position.z() < 0;
+  EXPECT_EQ(behind, 7);
+  // The cameras frame the tooth as with the backdrop.
+  const Scene frontal = Build(SyntheticCaptureOptions());
+  EXPECT_EQ(capture.cameras[0].fx, frontal.cameras[0].fx);
+}
+
 TEST(SyntheticCaptureTest, TruthIsAFunctionOfTheSeed) {
   SyntheticCaptureOptions o;
   o.lights = 3;
@@ -210,6 +226,42 @@ TEST(SyntheticCaptureTest, LightsOnTheFrontalHemisphereAtOneMetre) {
   rig.lights = 0;
   EXPECT_FALSE(MakeLights(rig, target, &lights, &error));
   EXPECT_NE(error.find("lights"), std::string::npos);
+}
+
+TEST(SyntheticCaptureTest, FullSphereLightsAlternateBetweenTheHemispheres) {
+  RigOptions rig;
+  rig.full_sphere = true;
+  rig.lights = 14;
+  const Eigen::Vector3d target(1, -2, -3);
+  std::vector<PointLight> lights;
+  std::string error;
+  ASSERT_TRUE(MakeLights(rig, target, &lights, &error)) << error;
+  ASSERT_EQ(lights.size(), 14u);
+  // The same 14 spiral points as a permutation: cos(theta) takes each value 1 - (2j + 1)/14
+  // exactly once; uniform over the sphere (mean direction 0).
+  std::set<long> seen;
+  Eigen::Vector3d mean_dir = Eigen::Vector3d::Zero();
+  for (const PointLight& l : lights) {
+    const Eigen::Vector3d d = (l.position - target) / 1000.0;
+    EXPECT_NEAR(d.norm(), 1.0, 1e-12);
+    const double j = ((1.0 - d.z()) * 14 - 1) / 2;
+    EXPECT_NEAR(j, std::round(j), 1e-9);
+    seen.insert(std::lround(j));
+    mean_dir += d / 14.0;
+  }
+  EXPECT_EQ(seen.size(), 14u);
+  EXPECT_LT(mean_dir.norm(), 0.1);
+  // Any leading run of lights lights the tooth from both sides: the first 9 (the study's
+  // fitted lights) and the last 5 (its held-out ones) each have lights behind and in front.
+  auto count_behind = [&](int begin, int end) {
+    int n = 0;
+    for (int i = begin; i < end; ++i) n += lights[i].position.z() < target.z();
+    return n;
+  };
+  EXPECT_GE(count_behind(0, 9), 3);
+  EXPECT_LE(count_behind(0, 9), 6);
+  EXPECT_GE(count_behind(9, 14), 2);
+  EXPECT_LE(count_behind(9, 14), 3);
 }
 
 TEST(SyntheticCaptureTest, LookAtIsAnOpenCvRotation) {
