@@ -14,6 +14,7 @@
 namespace ivory {
 namespace {
 
+using testing::AddPointLights;
 using testing::LookAtCamera;
 using testing::MakeMedium;
 using testing::MakeSphereTooth;
@@ -26,14 +27,7 @@ Scene MakeScene() {
   Scene scene;
   scene.render.max_depth = 8;
   scene.cameras.push_back(LookAtCamera("c", {0, 0, 40}, 12, 12, 90));
-  const Eigen::Vector3d positions[] = {{30, 10, 40}, {-20, -10, 40}};
-  for (int i = 0; i < 2; ++i) {
-    PointLight light;
-    light.name = "L" + std::to_string(i);
-    light.position = positions[i];
-    light.intensity = Rgb::Constant(2e4);
-    scene.lights.push_back(light);
-  }
+  AddPointLights({{30, 10, 40}, {-20, -10, 40}}, 2e4, &scene);
   const Medium m = MakeMedium(Rgb(0.8, 1.2, 1.8), Rgb(0.9, 0.85, 0.8), 0.5, -0.2, 1.0);
   scene.teeth.push_back(MakeSphereTooth(3.0, 1.5, m, m, 2));
   for (int i = 0; i < 2; ++i) {

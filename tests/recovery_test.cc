@@ -13,6 +13,7 @@
 namespace ivory {
 namespace {
 
+using testing::AddPointLights;
 using testing::LookAtCamera;
 using testing::MakeMedium;
 using testing::MakeSphereTooth;
@@ -27,14 +28,7 @@ Scene MakeCapture() {
   scene.cameras.push_back(LookAtCamera("c", {0, 0, 40}, 20, 20, 90));
   // Two frontal lights, one behind the tooth (transmitted light shows the extinction) and one
   // grazing from above.
-  const Eigen::Vector3d positions[] = {{30, 10, 40}, {-30, 10, 40}, {2, -6, -40}, {5, 45, 5}};
-  for (int i = 0; i < 4; ++i) {
-    PointLight light;
-    light.name = "L" + std::to_string(i);
-    light.position = positions[i];
-    light.intensity = Rgb::Constant(2e4);
-    scene.lights.push_back(light);
-  }
+  AddPointLights({{30, 10, 40}, {-30, 10, 40}, {2, -6, -40}, {5, 45, 5}}, 2e4, &scene);
   scene.teeth.push_back(MakeSphereTooth(3.0, 0.8, kTruth, kTruth, 2));
   VolumePathTracer tracer(scene);
   RenderOptions r;

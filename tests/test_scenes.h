@@ -3,6 +3,7 @@
 #ifndef IVORY_TESTS_TEST_SCENES_H_
 #define IVORY_TESTS_TEST_SCENES_H_
 
+#include <Eigen/Geometry>
 #include <algorithm>
 #include <cmath>
 #include <functional>
@@ -11,8 +12,6 @@
 #include <string>
 #include <utility>
 #include <vector>
-
-#include <Eigen/Geometry>
 
 #include "data/image.h"
 #include "data/scene.h"
@@ -23,9 +22,9 @@ namespace testing {
 // Icosphere of radius r around c, `subdivisions` loop subdivisions, outward orientation.
 inline TriangleMesh MakeSphere(const Eigen::Vector3d& c, double r, int subdivisions = 3) {
   const double t = (1.0 + std::sqrt(5.0)) / 2.0;
-  std::vector<Eigen::Vector3d> v = {{-1, t, 0}, {1, t, 0},  {-1, -t, 0}, {1, -t, 0},
-                                    {0, -1, t}, {0, 1, t},  {0, -1, -t}, {0, 1, -t},
-                                    {t, 0, -1}, {t, 0, 1},  {-t, 0, -1}, {-t, 0, 1}};
+  std::vector<Eigen::Vector3d> v = {{-1, t, 0}, {1, t, 0}, {-1, -t, 0}, {1, -t, 0},
+                                    {0, -1, t}, {0, 1, t}, {0, -1, -t}, {0, 1, -t},
+                                    {t, 0, -1}, {t, 0, 1}, {-t, 0, -1}, {-t, 0, 1}};
   for (auto& p : v) p.normalize();
   std::vector<Eigen::Vector3i> f = {{0, 11, 5}, {0, 5, 1},  {0, 1, 7},   {0, 7, 10}, {0, 10, 11},
                                     {1, 5, 9},  {5, 11, 4}, {11, 10, 2}, {10, 7, 6}, {7, 1, 8},
@@ -62,12 +61,24 @@ inline TriangleMesh MakeSphere(const Eigen::Vector3d& c, double r, int subdivisi
 inline TriangleMesh MakeBox(const Eigen::Vector3d& lo, const Eigen::Vector3d& hi) {
   TriangleMesh m;
   for (int i = 0; i < 8; ++i) {
-    m.positions.push_back({(i & 1) ? hi.x() : lo.x(), (i & 2) ? hi.y() : lo.y(),
-                           (i & 4) ? hi.z() : lo.z()});
+    m.positions.push_back(
+        {(i & 1) ? hi.x() : lo.x(), (i & 2) ? hi.y() : lo.y(), (i & 4) ? hi.z() : lo.z()});
   }
   m.triangles = {{0, 2, 1}, {1, 2, 3}, {4, 5, 6}, {5, 7, 6}, {0, 1, 4}, {1, 5, 4},
                  {2, 6, 3}, {3, 6, 7}, {0, 4, 2}, {2, 4, 6}, {1, 3, 5}, {3, 7, 5}};
   return m;
+}
+
+// Point lights "L0", "L1", ... at `positions`, each of radiant intensity `intensity`.
+inline void AddPointLights(const std::vector<Eigen::Vector3d>& positions, double intensity,
+                           Scene* scene) {
+  for (size_t i = 0; i < positions.size(); ++i) {
+    PointLight light;
+    light.name = "L" + std::to_string(i);
+    light.position = positions[i];
+    light.intensity = Rgb::Constant(intensity);
+    scene->lights.push_back(light);
+  }
 }
 
 // A camera at `eye` looking at the origin, OpenCV frame (y down roughly = -world y).
