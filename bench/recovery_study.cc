@@ -564,6 +564,12 @@ bool AnalyseIdentifiability(const Capture& c, const FitGroups& groups, int downs
   return EstimateParameterCovariance(working, c.training, free, o, out, error);
 }
 
+// |x - x*| / |x*| of scalar i of a run's final values (absolute where the truth is 0).
+double ScalarError(const RunResult& r, const Capture& c, int i) {
+  const double t = c.truth_physical[i];
+  return std::abs(r.final_values[i] - t) / (t != 0 ? std::abs(t) : 1.0);
+}
+
 std::string FormatRelativeError(double e) {
   return std::isfinite(e) ? Fmt("%.4f", e) : std::string("not identified");
 }
@@ -616,11 +622,7 @@ std::string IdentifiabilitySection(const Capture& c, const std::vector<RunResult
       }
       md << " " << FormatRelativeError(e) << " |";
     }
-    for (const RunResult& r : runs) {
-      const double t = c.truth_physical[i];
-      const double e = std::abs(r.final_values[i] - t) / (t != 0 ? std::abs(t) : 1.0);
-      md << " " << Fmt("%.4f", e) << " |";
-    }
+    for (const RunResult& r : runs) md << " " << Fmt("%.4f", ScalarError(r, c, i)) << " |";
     md << "\n";
     const double rel = fit_res.relative_error[k];
     if (!std::isfinite(rel)) {
@@ -711,9 +713,7 @@ std::string AcceptanceSection(const Capture& c, const std::vector<RunResult>& ru
       const bool medium =
           name.find("sigma_t") != std::string::npos || name.find("albedo") != std::string::npos;
       if (!medium || !std::isfinite(cov.standard_error[k])) continue;
-      const int i = cov.parameters[k];
-      const double e =
-          std::abs(r.final_values[i] - c.truth_physical[i]) / std::abs(c.truth_physical[i]);
+      const double e = ScalarError(r, c, cov.parameters[k]);
       ++identified;
       if (e <= 0.10) {
         ++within;

@@ -143,17 +143,14 @@ int DumpGradient(SceneEvaluator* evaluator, const Scene& scene) {
   return 0;
 }
 
-int StandardErrors(const Scene& working, const std::vector<bool>& held, const FitGroups& groups) {
+int StandardErrors(const Scene& working, const std::vector<int>& training,
+                   const FitGroups& groups) {
   ParameterCovarianceOptions options;
   options.photo_spp = FLAGS_photo_spp > 0 ? FLAGS_photo_spp : working.render.spp;
   options.downsample = FLAGS_downsample;
   options.max_depth = FLAGS_max_depth;
   options.threads = FLAGS_threads;
   options.seed = FLAGS_seed;
-  std::vector<int> training;
-  for (size_t i = 0; i < held.size(); ++i) {
-    if (!held[i]) training.push_back(static_cast<int>(i));
-  }
   const std::vector<bool> free = PhotoProblem::FreeMask(LayoutOf(working), groups);
   ParameterCovariance cov;
   std::string error;
@@ -238,7 +235,10 @@ int Main() {
   if (!DownsampleScene(scene, FLAGS_downsample, &working, &error)) {
     return Fail(kExitBadInput, "--downsample=" + std::to_string(FLAGS_downsample) + ": " + error);
   }
-  if (standard_errors) return StandardErrors(working, held, groups);
+  std::vector<int> training, holdout;
+  for (size_t i = 0; i < held.size(); ++i) (held[i] ? holdout : training).push_back(i);
+  if (training.empty() && !dump) return Fail(kExitBadInput, "--holdout leaves no photo to fit");
+  if (standard_errors) return StandardErrors(working, training, groups);
   if (FLAGS_init == "grid" && !FLAGS_resume) {
     GridSearchOptions grid;
     grid.total_points = FLAGS_grid_points;
@@ -266,10 +266,6 @@ int Main() {
   eopts.gradient_spp = FLAGS_gradient_spp;
   SceneEvaluator evaluator(working, eopts);
   if (dump) return DumpGradient(&evaluator, scene);
-
-  std::vector<int> training, holdout;
-  for (size_t i = 0; i < held.size(); ++i) (held[i] ? holdout : training).push_back(i);
-  if (training.empty()) return Fail(kExitBadInput, "--holdout leaves no photo to fit");
 
   FitOptions fopts;
   fopts.optimizer = FLAGS_optimizer;
