@@ -12,6 +12,7 @@
 #include <glog/logging.h>
 
 #include <algorithm>
+#include <array>
 #include <atomic>
 #include <chrono>
 #include <cmath>
@@ -43,15 +44,22 @@
 #include "solver/photo_problem.h"
 #include "solver/scene_evaluator.h"
 
-DEFINE_string(out, "", "Output folder: RESULTS.md, convergence_adam_lbfgs_ncg.png, run folders.");
+DEFINE_string(out, "", "Output folder: RESULTS.md, convergence_*.png, run folders.");
 DEFINE_bool(quick, false,
             "Small study for the test: 32x24 px, 16 spp photos, 1 camera x 4 lights (one held "
             "out), short budgets, shortened ablation, no jaw, no grid start.");
 DEFINE_double(budget_seconds, 0, "Wall-clock budget per optimiser run (0: 200 full, 25 quick).");
-DEFINE_double(ablation_seconds, 0,
-              "Budget per ablation run and of the phase-known control (0: 120 full, 8 quick).");
+DEFINE_double(ablation_seconds, 0, "Budget per ablation run (0: 120 full, 8 quick).");
 DEFINE_int32(photo_spp, 0, "Samples per pixel of the photos (0: 64 full, 16 quick).");
-DEFINE_int32(fit_spp, 8, "Samples per pixel of the solver's image and gradient passes.");
+DEFINE_int32(fit_spp, 8,
+             "Samples per pixel of the solver's image and gradient passes (Adam and the line "
+             "searches; ivory_solve's default).");
+DEFINE_int32(gn_spp, 32,
+             "Samples per pixel of Gauss-Newton's image and gradient passes (ivory_solve's "
+             "default for --optimizer=gauss_newton).");
+DEFINE_int32(hessian_spp, 0,
+             "Gauss-Newton: spp of each of the two Jacobian renders per photo for its matrix "
+             "(0: 64 full, as ivory_solve; 8 quick).");
 DEFINE_int32(eval_spp, 0, "Samples per pixel of the final image-error renders (0: 16).");
 DEFINE_int32(jaw_photo_spp, 32,
              "Samples per pixel of the jaw's photos (and 1/4 of it for its "
@@ -67,7 +75,10 @@ namespace ivory {
 namespace {
 
 constexpr double kNaN = std::numeric_limits<double>::quiet_NaN();
-const char* const kOptimizers[] = {"adam", "lbfgs", "ncg"};
+// Every optimiser on the literature start and the jaw; the grid start (a second start point,
+// for the three optimisers the issue names) leaves Gauss–Newton out to keep the study's length.
+const std::vector<std::string> kOptimizers = {"adam", "gauss_newton", "lbfgs", "ncg"};
+const std::vector<std::string> kGridOptimizers = {"adam", "lbfgs", "ncg"};
 
 std::string Fmt(const char* format, double v) {
   if (!std::isfinite(v)) return "n/a";
@@ -112,7 +123,8 @@ class BudgetWatchdog {
 
 struct StudyConfig {
   bool quick = false;
-  int photo_spp = 64, fit_spp = 8, eval_spp = 64, downsample = 2, holdout_every = 5;
+  int photo_spp = 64, fit_spp = 8, gn_spp = 32, hessian_spp = 64, eval_spp = 64, downsample = 2,
+      holdout_every = 5;
   double budget = 1200, ablation_budget = 600;
   int threads = 0;
 };
@@ -124,6 +136,8 @@ struct Capture {
   Scene truth;  // in memory
   std::vector<double> truth_physical;
   std::vector<int> training, held_lights, held_camera, holdout;
+  // The truth rendered with the image-error renders' two seeds (EvaluateImages): per photo.
+  std::vector<std::array<std::vector<Rgb>, 2>> truth_renders;
   double render_seconds = 0;
   std::string description;
 };
@@ -190,48 +204,97 @@ bool MakeCapture(const std::string& name, const SyntheticCaptureOptions& o, int 
   return true;
 }
 
-// Sums over photos of squared error, squared reference and valid pixel-channels.
+// Sums over photos of squared error, squared reference and valid pixel-channels; sq_model: the
+// squared difference of the expected images of the run and of the truth, without the photos'
+// or the renders' noise, estimated without bias as Σ (f₁ − t₁)(f₂ − t₂) from two independent
+// pairs of renders (each pair shares its seed, which keeps the estimate's variance low).
 struct ImageSums {
-  double sq_err = 0, sq_ref = 0, count = 0;
+  double sq_err = 0, sq_ref = 0, count = 0, sq_model = 0, sq_model_sq = 0;
   double Rmse() const { return count > 0 ? std::sqrt(sq_err / count) : kNaN; }
   double Relative() const { return sq_ref > 0 ? std::sqrt(sq_err / sq_ref) : kNaN; }
+  // An unbiased estimate can come out below 0 when the expected images agree: 0 then.
+  double ModelRelative() const {
+    return sq_ref > 0 ? std::sqrt(std::max(0.0, sq_model) / sq_ref) : kNaN;
+  }
+  // The relative error whose square is two standard errors of the estimate (pixel-channels
+  // taken as independent): ModelRelative() below it is not resolved from the noise.
+  double ModelNoiseFloor() const {
+    if (!(sq_ref > 0) || count < 2) return kNaN;
+    const double variance = std::max(0.0, sq_model_sq - sq_model * sq_model / count);
+    return std::sqrt(2 * std::sqrt(variance) / sq_ref);
+  }
 };
 
 struct ImageErrors {
   ImageSums fitted, held_lights, held_camera, held;
 };
 
-// Renders the photos of `capture` at full resolution from `physical` and compares.
+std::string FormatModelError(const ImageSums& s) {
+  return Fmt("%.4f", s.ModelRelative()) + " (floor " + Fmt("%.4f", s.ModelNoiseFloor()) + ")";
+}
+
+// Held-out over fitted error the parameters cause; NaN when either is below its noise floor.
+double ModelRatio(const ImageErrors& e) {
+  if (!(e.fitted.ModelRelative() > e.fitted.ModelNoiseFloor()) ||
+      !(e.held.ModelRelative() > e.held.ModelNoiseFloor())) {
+    return kNaN;
+  }
+  return e.held.ModelRelative() / e.fitted.ModelRelative();
+}
+
+std::string FormatModelRatio(const ImageErrors& e) {
+  const double r = ModelRatio(e);
+  return std::isfinite(r) ? Fmt("%.3f", r) : std::string("below the noise floor");
+}
+
+// Renders the photos of `capture` at full resolution from `physical`, twice at eval_spp / 2
+// with two fixed seeds, and compares their mean with the photos and each render with the
+// truth's render of the same seed (c.truth_renders); `record_truth` (rendering the truth
+// itself) receives the renders instead, to become c.truth_renders.
 ImageErrors EvaluateImages(const Capture& c, const std::vector<double>& physical,
-                           const StudyConfig& cfg) {
+                           const StudyConfig& cfg,
+                           std::vector<std::array<std::vector<Rgb>, 2>>* record_truth = nullptr) {
+  if (record_truth) record_truth->assign(c.scene.images.size(), {});
+  constexpr uint64_t kSeeds[2] = {0x5eed5eedULL, 0x5eed5eefULL};  // not the photos' seeds
   SceneEvaluatorOptions eo;
-  eo.render.spp = cfg.eval_spp;
-  eo.render.seed = 0x5eed5eedULL;  // independent of the photos' seeds
+  eo.render.spp = std::max(1, cfg.eval_spp / 2);
   eo.render.threads = cfg.threads;
   SceneEvaluator evaluator(c.scene, eo);
   const std::vector<double> u = ToUnconstrained(physical, evaluator.layout());
   evaluator.SetUnconstrained(u.data());
-  std::vector<ImageSums> per(c.scene.images.size());
   auto evaluate = [&](const std::vector<int>& photos, ImageSums* sums, ImageSums* also) {
     for (int i : photos) {
       const Photo& photo = evaluator.scene().images[i];
-      const PhotoEvaluation e = evaluator.EvaluatePhoto(i, false, true);
+      std::array<std::vector<Rgb>, 2> f;
+      for (int k = 0; k < 2; ++k) {
+        evaluator.set_seed(kSeeds[k]);
+        f[k] = evaluator.EvaluatePhoto(i, false, true).rendered;
+      }
+      if (record_truth) (*record_truth)[i] = f;
+      const std::array<std::vector<Rgb>, 2>& t = record_truth ? f : c.truth_renders[i];
+      CHECK(t[0].size() == f[0].size() && t[1].size() == f[1].size())
+          << "the truth's renders are recorded first";
       ImageSums s;
-      for (size_t p = 0; p < e.rendered.size(); ++p) {
+      for (size_t p = 0; p < f[0].size(); ++p) {
         if (!photo.mask.pixels.empty() && photo.mask.pixels[p] == 0) continue;
         for (int ch = 0; ch < 3; ++ch) {
           const double ref = photo.image.pixels[3 * p + ch];
-          const double d = e.rendered[p][ch] - ref;
+          const double d = 0.5 * (f[0][p][ch] + f[1][p][ch]) - ref;
           s.sq_err += d * d;
           s.sq_ref += ref * ref;
+          const double m = (f[0][p][ch] - t[0][p][ch]) * (f[1][p][ch] - t[1][p][ch]);
+          s.sq_model += m;
+          s.sq_model_sq += m * m;
           s.count += 1;
         }
       }
-      for (ImageSums* t : {sums, also}) {
-        if (!t) continue;
-        t->sq_err += s.sq_err;
-        t->sq_ref += s.sq_ref;
-        t->count += s.count;
+      for (ImageSums* sum : {sums, also}) {
+        if (!sum) continue;
+        sum->sq_err += s.sq_err;
+        sum->sq_ref += s.sq_ref;
+        sum->sq_model += s.sq_model;
+        sum->sq_model_sq += s.sq_model_sq;
+        sum->count += s.count;
       }
     }
   };
@@ -308,7 +371,8 @@ EvaluationTiming TimeEvaluation(SceneEvaluator* evaluator, const Capture& c) {
 
 struct RunResult {
   std::string label, optimizer, dir;
-  bool interrupted = false;  // stopped by the budget (false: the optimiser stopped itself)
+  bool interrupted = false;    // stopped by the budget (false: the optimiser stopped itself)
+  int planned_iterations = 0;  // Adam and Gauss–Newton: the count planned from the budget
   std::vector<ConvergenceRow> rows;
   std::vector<double> initial, final_values;
   std::vector<bool> free;
@@ -322,23 +386,26 @@ struct RunResult {
 
 // One FitSession on `start` (full-resolution scene) for at most `budget` seconds.
 bool RunSession(const Capture& c, const Scene& start, const std::string& optimizer,
-                const FitGroups& groups, double budget, int adam_iterations, uint64_t seed,
+                const FitGroups& groups, double budget, int planned_iterations, uint64_t seed,
                 const StudyConfig& cfg, const std::string& dir,
                 std::unique_ptr<FitSession>* session, std::unique_ptr<SceneEvaluator>* evaluator,
                 bool* interrupted, std::string* error) {
   Scene working;
   if (!DownsampleScene(start, cfg.downsample, &working, error)) return false;
   SceneEvaluatorOptions eo;
-  eo.render.spp = cfg.fit_spp;
+  eo.render.spp = optimizer == "gauss_newton" ? cfg.gn_spp : cfg.fit_spp;
   eo.render.seed = seed;
   eo.render.threads = cfg.threads;
   *evaluator = std::make_unique<SceneEvaluator>(working, eo);
   FitOptions fo;
   fo.optimizer = optimizer;
-  // The line searches run until the budget ends them; Adam for the iterations that fit in it
-  // (its learning-rate decay and iterate averaging are defined over a known count), with the
-  // budget as a backstop.
-  fo.schedule = {{groups, optimizer == "adam" ? adam_iterations : 1000000}};
+  fo.hessian_spp = cfg.hessian_spp;
+  // The line searches run until the budget ends them; Adam and Gauss–Newton for the iterations
+  // that fit in it (learning-rate decay and iterate averaging are defined over a known count),
+  // with the budget as a backstop that returns the tail average so far.
+  const bool planned = optimizer == "adam" || optimizer == "gauss_newton";
+  fo.schedule = {{groups, planned ? planned_iterations : 1000000}};
+  fo.average_on_stop = true;
   fo.checkpoint_every = 1000000;  // only at the end: checkpoints would eat the budget
   fo.holdout_every = cfg.holdout_every;
   fo.out_dir = dir;
@@ -352,13 +419,26 @@ bool RunSession(const Capture& c, const Scene& start, const std::string& optimiz
 // tolerances, or a line search that finds no decrease on the frozen-seed Monte Carlo loss) is
 // restarted from where it stopped with fresh seeds, so every optimiser gets the whole budget.
 //
-// Adam runs floor(0.9 budget / seconds_per_iteration) iterations (at least 10), the estimate
-// measured before the runs, so that its averaged tail ends inside the budget.
+// Adam and Gauss–Newton run the iterations that 0.9 of the budget allows by the timing measured
+// before the runs (Gauss–Newton: its passes at gn_spp, after its matrix: two Jacobian renders
+// at hessian_spp, each costed as a gradient pass), at least 10 and 6, so that the averaged tail
+// ends inside the budget.
+int PlannedIterations(const std::string& optimizer, double budget, const EvaluationTiming& t,
+                      const StudyConfig& cfg) {
+  if (optimizer == "gauss_newton") {
+    const double scale = double(cfg.gn_spp) / cfg.fit_spp;
+    const double per_iteration =
+        t.wall * scale + (cfg.holdout_every > 0 ? t.holdout / cfg.holdout_every : 0.0);
+    const double matrix = 2 * t.gradient * double(cfg.hessian_spp) / cfg.fit_spp;
+    return std::max(6, static_cast<int>((0.9 * budget - matrix) / std::max(per_iteration, 1e-6)));
+  }
+  return std::max(10, static_cast<int>(0.9 * budget / std::max(t.PerIteration(cfg), 1e-6)));
+}
+
 bool RunFit(const Capture& c, const Scene& start, const std::string& optimizer,
-            const FitGroups& groups, double budget, double seconds_per_iteration,
+            const FitGroups& groups, double budget, const EvaluationTiming& timing,
             const StudyConfig& cfg, const std::string& dir, RunResult* r, std::string* error) {
-  const int adam_iterations =
-      std::max(10, static_cast<int>(0.9 * budget / std::max(seconds_per_iteration, 1e-6)));
+  const int planned_iterations = PlannedIterations(optimizer, budget, timing, cfg);
   const auto t0 = std::chrono::steady_clock::now();
   auto elapsed = [&] {
     return std::chrono::duration<double>(std::chrono::steady_clock::now() - t0).count();
@@ -374,8 +454,8 @@ bool RunFit(const Capture& c, const Scene& start, const std::string& optimizer,
     const double offset_seconds = elapsed();
     std::unique_ptr<FitSession> session;
     std::unique_ptr<SceneEvaluator> evaluator;
-    if (!RunSession(c, current, optimizer, groups, left, adam_iterations, seed, cfg, dir, &session,
-                    &evaluator, &interrupted, error)) {
+    if (!RunSession(c, current, optimizer, groups, left, planned_iterations, seed, cfg, dir,
+                    &session, &evaluator, &interrupted, error)) {
       return false;
     }
     const int offset_iteration = r->rows.empty() ? 0 : r->rows.back().iteration + 1;
@@ -400,9 +480,12 @@ bool RunFit(const Capture& c, const Scene& start, const std::string& optimizer,
     UnpackParameters(r->final_values, layout, &current);
     seed = seed * 6364136223846793005ULL + 1442695040888963407ULL;
     if (seed == 0) seed = 1;
-    if (optimizer == "adam") break;  // Adam runs until the budget stops it
+    // Adam and Gauss–Newton run their planned iterations (or until the budget stops them).
+    if (optimizer == "adam" || optimizer == "gauss_newton") break;
   }
   r->optimizer = optimizer;
+  r->planned_iterations =
+      optimizer == "adam" || optimizer == "gauss_newton" ? planned_iterations : 0;
   r->dir = dir;
   r->interrupted = interrupted;
   r->iterations = r->rows.size() >= 2 ? static_cast<int>(r->rows.size()) - 1 : 0;
@@ -491,16 +574,26 @@ std::string OptimiserSection(const Capture& c, const std::vector<RunResult>& run
   md << "\n\n### Image error at the final parameters (" << cfg.eval_spp
      << " spp renders, full photo resolution, valid pixels)\n\n"
      << "Relative RMSE = RMSE / RMS of the photo. 'truth' renders the true parameters: the Monte "
-        "Carlo floor of the photos and renders.\n\n"
+        "Carlo floor of the photos and renders, which dominates every row (the held-out lights "
+        "and camera see less light, so their relative floor is higher). The last three columns "
+        "take the photos' and the renders' noise out: the difference to the truth rendered with "
+        "the same seed, estimated without bias from two independent render pairs as "
+        "sqrt(sum (f1 - t1)(f2 - t2) / sum photo^2) — the image error the parameters cause, "
+        "0 for the truth (a negative estimate, i.e. agreement within the noise, shows as 0); "
+        "'floor' is the error at which that estimate is two of its standard errors, below "
+        "which it does not resolve an error from the noise.\n\n"
      << "| run | fitted RMSE | fitted rel. | held-out lights rel. | held-out camera rel. | "
-        "all held-out RMSE | all held-out rel. | held-out / fitted |\n"
-     << "|---|---|---|---|---|---|---|---|\n";
+        "all held-out RMSE | all held-out rel. | held-out / fitted | fitted rel., vs truth "
+        "render | held-out rel., vs truth render | held-out / fitted, vs truth render |\n"
+     << "|---|---|---|---|---|---|---|---|---|---|---|\n";
   auto image_row = [&](const std::string& label, const ImageErrors& e) {
     md << "| " << label << " | " << Fmt("%.5f", e.fitted.Rmse()) << " | "
        << Fmt("%.4f", e.fitted.Relative()) << " | " << Fmt("%.4f", e.held_lights.Relative())
        << " | " << Fmt("%.4f", e.held_camera.Relative()) << " | " << Fmt("%.5f", e.held.Rmse())
        << " | " << Fmt("%.4f", e.held.Relative()) << " | "
-       << Fmt("%.3f", e.held.Relative() / e.fitted.Relative()) << " |\n";
+       << Fmt("%.3f", e.held.Relative() / e.fitted.Relative()) << " | "
+       << FormatModelError(e.fitted) << " | " << FormatModelError(e.held) << " | "
+       << FormatModelRatio(e) << " |\n";
   };
   image_row("truth", truth_images);
   for (const RunResult& r : runs) image_row(r.label, r.images);
@@ -520,6 +613,14 @@ std::string OptimiserSection(const Capture& c, const std::vector<RunResult>& run
      << "Line searches that stop before the budget (tolerances, or no decrease found on the "
         "frozen-seed loss) are restarted from their last point with fresh seeds; 'restarts' "
         "counts them, and 'iterations' counts rows of the merged convergence log.\n\n"
+     << "Adam and Gauss-Newton plan their iteration count from the budget (their averaged tail "
+        "must end inside it); 'stopped by' says whether the plan or the budget ended the run (a "
+        "budget stop returns the tail average so far). Gauss-Newton's image and gradient passes "
+        "run at "
+     << cfg.gn_spp << " spp instead of " << cfg.fit_spp << " (the columns below are at "
+     << cfg.fit_spp
+     << " spp), and its overhead includes its matrix, two Jacobian renders per photo at "
+     << cfg.hessian_spp << " spp once per run.\n\n"
      << "| run | iterations | restarts | stopped by | s / iteration | image pass s | gradient pass "
         "s | "
         "overhead s | evaluations / it |\n|---|---|---|---|---|---|---|---|---|\n";
@@ -527,15 +628,19 @@ std::string OptimiserSection(const Capture& c, const std::vector<RunResult>& run
   const double held = timing.holdout / cfg.holdout_every;
   for (const RunResult& r : runs) {
     md << "| " << r.label << " | " << r.iterations << " | " << r.restarts << " | "
-       << (r.interrupted ? "budget" : "budget (too little left to restart)") << " | "
-       << Fmt("%.3f", r.seconds_per_iteration) << " | " << Fmt("%.3f", timing.image) << " | "
-       << Fmt("%.3f", timing.gradient) << " | "
+       << (r.planned_iterations > 0
+               ? (r.interrupted ? "budget (plan: " + std::to_string(r.planned_iterations) + ")"
+                                : "plan (" + std::to_string(r.planned_iterations) + ")")
+               : (r.interrupted ? "budget" : "budget (too little left to restart)"))
+       << " | " << Fmt("%.3f", r.seconds_per_iteration) << " | " << Fmt("%.3f", timing.image)
+       << " | " << Fmt("%.3f", timing.gradient) << " | "
        << Fmt("%.3f", r.seconds_per_iteration - render - held) << " | "
        << Fmt("%.2f", (r.seconds_per_iteration - held) / render) << " |\n";
   }
   md << "\n### Convergence\n\n![convergence](" << plot
-     << ")\n\nTraining loss: Adam's is evaluated with fresh Monte Carlo seeds every iteration, "
-        "the line searches' with frozen seeds; the held-out loss (dashed) uses one fixed seed "
+     << ")\n\nTraining loss: Adam's and Gauss-Newton's are evaluated with fresh Monte Carlo "
+        "seeds every iteration (Gauss-Newton's at its higher spp, so less noisy), the line "
+        "searches' with frozen seeds; the held-out loss (dashed) uses one fixed seed "
         "per session (a line-search restart draws a new one, so its held-out curve may jump at "
         "a restart). The image errors above, rendered with one fixed seed for every run, are "
         "the comparable measure.\n\nSolver outputs (fit.json, convergence.csv, "
@@ -678,13 +783,20 @@ std::string IdentifiabilitySection(const Capture& c, const std::vector<RunResult
         "estimate. The phase functions (beta, g1, g2) are not fitted here (held at the "
         "literature values while the truth perturbs them by up to 0.05): the fitted extinctions "
         "and albedos absorb that mismatch, a bias the standard errors do not include; the "
-        "column 'adam, phase known' (the same Adam run with the true phase functions given) "
-        "measures it.\n\n";
+        "columns '..., phase known' (the same runs with the true phase functions given) "
+        "measure it. Fitting the phase as well does not help: with --fit=...,phase the "
+        "extinctions trade against the anisotropies (the similarity relation: what the photos "
+        "see of a scattering medium is mostly its reduced scattering sigma_s (1 - g)), and "
+        "ivory_solve --standard_errors reports g2 and the dentin extinctions as not identified. "
+        "What would make the extinctions identifiable together with the phase: a measured "
+        "phase function (goniometry of thin sections, as in the literature the start comes "
+        "from), or views of the single-scattering lobe itself (grazing, thin incisal edges at "
+        "finer pixels).\n\n";
   return md.str();
 }
 
 std::string AcceptanceSection(const Capture& c, const std::vector<RunResult>& runs,
-                              const ParameterCovariance& cov, bool quick) {
+                              const ParameterCovariance& cov, double truth_ratio, bool quick) {
   std::ostringstream md;
   if (quick) {
     md << "*Quick mode: 16 spp photos, tiny images and a budget of seconds are far from the "
@@ -693,9 +805,15 @@ std::string AcceptanceSection(const Capture& c, const std::vector<RunResult>& ru
   }
   md << "The second column is the acceptance as stated; the third restricts it to the scalars "
         "the photos identify (see Identifiability: the others are set by the start, not by the "
-        "photos).\n\n"
+        "photos). The last two columns are the held-out criterion as stated (RMSE against the "
+        "photos, whose Monte Carlo floor differs between the fitted and the held-out photos: "
+        "the truth itself scores "
+     << Fmt("%.3f", truth_ratio)
+     << ") and against the truth rendered with the same seed (the error the parameters cause; "
+        "see the image-error table).\n\n"
         "| run | enamel/dentin sigma_t, albedo within 10 % | the identified ones within 10 % | "
-        "held-out rel. RMSE <= 1.5 x fitted |\n|---|---|---|---|\n";
+        "held-out rel. RMSE <= 1.5 x fitted | the same, vs truth render |\n"
+        "|---|---|---|---|---|\n";
   for (const RunResult& r : runs) {
     bool ok = true;
     std::string worst;
@@ -722,10 +840,17 @@ std::string AcceptanceSection(const Capture& c, const std::vector<RunResult>& ru
       }
     }
     const double ratio = r.images.held.Relative() / r.images.fitted.Relative();
+    const double model_ratio = ModelRatio(r.images);
     md << "| " << r.label << " | " << (ok ? "yes" : "no (" + worst + ")") << " | "
        << (within == identified ? "yes" : "no") << " (" << within << " / " << identified
        << (misses.empty() ? "" : "; " + misses) << ") | " << (ratio <= 1.5 ? "yes" : "no") << " ("
-       << Fmt("%.3f", ratio) << ") |\n";
+       << Fmt("%.3f", ratio) << ") | "
+       << (std::isfinite(model_ratio)
+               ? std::string(model_ratio <= 1.5 ? "yes" : "no") + " (" + Fmt("%.3f", model_ratio) +
+                     ")"
+               : "not resolved (fitted " + FormatModelError(r.images.fitted) + ", held-out " +
+                     FormatModelError(r.images.held) + ")")
+       << " |\n";
   }
   md << "\n";
   return md.str();
@@ -761,13 +886,15 @@ int Main(const std::string& command) {
   cfg.quick = FLAGS_quick;
   cfg.photo_spp = FLAGS_photo_spp > 0 ? FLAGS_photo_spp : (cfg.quick ? 16 : 64);
   cfg.fit_spp = FLAGS_fit_spp;
+  cfg.gn_spp = FLAGS_gn_spp;
+  cfg.hessian_spp = FLAGS_hessian_spp > 0 ? FLAGS_hessian_spp : (cfg.quick ? 8 : 64);
   cfg.eval_spp = FLAGS_eval_spp > 0 ? FLAGS_eval_spp : 16;
   cfg.downsample = FLAGS_downsample > 0 ? FLAGS_downsample : (cfg.quick ? 1 : 2);
   cfg.holdout_every = FLAGS_holdout_every > 0 ? FLAGS_holdout_every : (cfg.quick ? 1 : 5);
   cfg.budget = FLAGS_budget_seconds > 0 ? FLAGS_budget_seconds : (cfg.quick ? 25 : 200);
   cfg.ablation_budget = FLAGS_ablation_seconds > 0 ? FLAGS_ablation_seconds : (cfg.quick ? 8 : 120);
   cfg.threads = FLAGS_threads;
-  if (cfg.fit_spp < 1) return Fail("--fit_spp must be >= 1");
+  if (cfg.fit_spp < 1 || cfg.gn_spp < 1) return Fail("--fit_spp and --gn_spp must be >= 1");
   const std::string out = FLAGS_out;
   std::string error;
   if (!MakeDirectories(out, &error)) return Fail(error);
@@ -816,7 +943,8 @@ int Main(const std::string& command) {
   std::vector<std::string> start_names = {"literature"};
   if (!cfg.quick && FLAGS_grid_start) start_names.push_back("grid");
   EvaluationTiming timing;
-  const ImageErrors truth_images = EvaluateImages(single, single.truth_physical, cfg);
+  const ImageErrors truth_images =
+      EvaluateImages(single, single.truth_physical, cfg, &single.truth_renders);
   std::string grid_note;
   for (const std::string& start_name : start_names) {
     Scene start = single.scene;
@@ -842,10 +970,10 @@ int Main(const std::string& command) {
     }
     StartRuns sr;
     sr.start = start_name;
-    for (const char* opt : kOptimizers) {
+    for (const std::string& opt : start_name == "grid" ? kGridOptimizers : kOptimizers) {
       RunResult r;
       r.label = opt;
-      if (!RunFit(single, start, opt, groups, cfg.budget, timing.PerIteration(cfg), cfg,
+      if (!RunFit(single, start, opt, groups, cfg.budget, timing, cfg,
                   out + "/single/" + start_name + "_" + opt, &r, &error)) {
         return Fail(error);
       }
@@ -856,8 +984,7 @@ int Main(const std::string& command) {
   for (const StartRuns& sr : starts) {
     std::vector<ConvergenceSeries> series;
     for (const RunResult& r : sr.runs) series.push_back(SeriesOf(r));
-    const std::string plot = sr.start == "literature" ? "convergence_adam_lbfgs_ncg.png"
-                                                      : "convergence_grid_adam_lbfgs_ncg.png";
+    const std::string plot = "convergence_" + sr.start + ".png";
     if (!WriteConvergencePlot(out + "/" + plot, series, &error)) return Fail(error);
     md << "## (a) Single incisor, " << sr.start << " start\n\nCommand: `" << command << "` ("
        << date << ")\n\nCapture: " << single.description << " (`" << single.dir
@@ -866,10 +993,10 @@ int Main(const std::string& command) {
     md << OptimiserSection(single, sr.runs, timing, truth_images, cfg, plot);
   }
 
-  // ---- Control: Adam from the literature start but with the truth's phase functions (held,
-  // as in every run): the difference to the literature-start Adam run is the bias that the
-  // phase mismatch causes in the fitted parameters.
-  RunResult control;
+  // ---- Control: Adam and Gauss–Newton from the literature start but with the truth's phase
+  // functions (held, as in every run), at the full budget: the difference to the
+  // literature-start runs is the bias that the phase mismatch causes in the fitted parameters.
+  std::vector<RunResult> checked_runs = starts[0].runs;
   {
     Scene phase_known = single.scene;
     const ParameterLayout layout = LayoutOf(phase_known);
@@ -879,26 +1006,30 @@ int Main(const std::string& command) {
       if (k == ParameterKind::kBeta || k == ParameterKind::kG) x[i] = single.truth_physical[i];
     }
     UnpackParameters(x, layout, &phase_known);
-    control.label = "adam, phase known";
-    if (!RunFit(single, phase_known, "adam", groups, cfg.ablation_budget, timing.PerIteration(cfg),
-                cfg, out + "/single/control_phase_known", &control, &error)) {
-      return Fail(error);
+    for (const std::string opt : {"adam", "gauss_newton"}) {
+      RunResult control;
+      control.label = opt + ", phase known";
+      if (!RunFit(single, phase_known, opt, groups, cfg.budget, timing, cfg,
+                  out + "/single/control_phase_known_" + opt, &control, &error)) {
+        return Fail(error);
+      }
+      checked_runs.push_back(std::move(control));
     }
   }
-  std::vector<RunResult> checked_runs = starts[0].runs;
-  checked_runs.push_back(control);
 
-  // ---- Fig. 9 ablation: Adam, literature start, growing sets of fitted groups.
-  md << "## Fig. 9 ablation (single incisor, Adam, literature start)\n\nCommand: `" << command
-     << "` (" << date << ")\n\n";
+  // ---- Fig. 9 ablation: Gauss–Newton, literature start, growing sets of fitted groups.
+  md << "## Fig. 9 ablation (single incisor, Gauss-Newton, literature start)\n\nCommand: `"
+     << command << "` (" << date << ")\n\n";
   if (cfg.quick) {
     md << "*Quick mode: shortened ablation, " << cfg.ablation_budget
        << " s per run; the differences are dominated by the short budget.*\n\n";
   }
   md << "Each row is its own fit of " << cfg.ablation_budget
-     << " s wall clock; image errors at the final parameters as above.\n\n"
-     << "| fitted groups | iterations | fitted rel. RMSE | held-out RMSE | held-out rel. RMSE "
-        "|\n|---|---|---|---|---|\n";
+     << " s wall clock; image errors at the final parameters as above ('vs truth render': the "
+        "error the parameters cause, without the Monte Carlo floor).\n\n"
+     << "| fitted groups | iterations | fitted rel. RMSE | held-out RMSE | held-out rel. RMSE | "
+        "fitted rel., vs truth render | held-out rel., vs truth render |\n"
+        "|---|---|---|---|---|---|---|\n";
   {
     FitGroups a, b, cg;
     a.dentin = a.shape = false;
@@ -908,13 +1039,14 @@ int Main(const std::string& command) {
     for (const auto& [name, g] : ablation) {
       RunResult r;
       r.label = name;
-      if (!RunFit(single, single.scene, "adam", g, cfg.ablation_budget, timing.PerIteration(cfg),
-                  cfg, out + "/ablation/" + name, &r, &error)) {
+      if (!RunFit(single, single.scene, "gauss_newton", g, cfg.ablation_budget, timing, cfg,
+                  out + "/ablation/" + name, &r, &error)) {
         return Fail(error);
       }
       md << "| " << g.ToString() << " | " << r.iterations << " | "
          << Fmt("%.4f", r.images.fitted.Relative()) << " | " << Fmt("%.5f", r.images.held.Rmse())
-         << " | " << Fmt("%.4f", r.images.held.Relative()) << " |\n";
+         << " | " << Fmt("%.4f", r.images.held.Relative()) << " | "
+         << FormatModelError(r.images.fitted) << " | " << FormatModelError(r.images.held) << " |\n";
     }
     md << "\n";
   }
@@ -949,12 +1081,13 @@ int Main(const std::string& command) {
     SceneEvaluator evaluator(working, eo);
     evaluator.set_normaliser(std::max(1.0, evaluator.CountValid(jaw.training)));
     const EvaluationTiming jaw_timing = TimeEvaluation(&evaluator, jaw);
-    const ImageErrors jaw_truth = EvaluateImages(jaw, jaw.truth_physical, jaw_cfg);
+    const ImageErrors jaw_truth =
+        EvaluateImages(jaw, jaw.truth_physical, jaw_cfg, &jaw.truth_renders);
     std::vector<RunResult> runs;
-    for (const char* opt : kOptimizers) {
+    for (const std::string& opt : kOptimizers) {
       RunResult r;
       r.label = opt;
-      if (!RunFit(jaw, jaw.scene, opt, groups, cfg.budget, jaw_timing.PerIteration(cfg), jaw_cfg,
+      if (!RunFit(jaw, jaw.scene, opt, groups, cfg.budget, jaw_timing, jaw_cfg,
                   out + "/jaw/literature_" + opt, &r, &error)) {
         return Fail(error);
       }
@@ -962,13 +1095,12 @@ int Main(const std::string& command) {
     }
     std::vector<ConvergenceSeries> series;
     for (const RunResult& r : runs) series.push_back(SeriesOf(r));
-    if (!WriteConvergencePlot(out + "/convergence_jaw_adam_lbfgs_ncg.png", series, &error)) {
+    if (!WriteConvergencePlot(out + "/convergence_jaw.png", series, &error)) {
       return Fail(error);
     }
     md << "Capture: " << jaw.description << " (`" << jaw.dir
        << "`); every tooth has its own parameters, fitted jointly; medians pool all teeth.\n\n"
-       << OptimiserSection(jaw, runs, jaw_timing, jaw_truth, jaw_cfg,
-                           "convergence_jaw_adam_lbfgs_ncg.png");
+       << OptimiserSection(jaw, runs, jaw_timing, jaw_truth, jaw_cfg, "convergence_jaw.png");
   }
 
   // ---- Standard errors: this capture, and the same tooth under the frontal rig (lights on
@@ -994,10 +1126,11 @@ int Main(const std::string& command) {
   }
   md << "## Acceptance checks (single incisor, literature start)\n\nCommand: `" << command << "` ("
      << date << ")\n\n"
-     << "The last row is the control run: Adam from the literature start with the true phase "
-        "functions given ("
-     << cfg.ablation_budget << " s budget).\n\n"
-     << AcceptanceSection(single, checked_runs, fit_res, cfg.quick);
+     << "The last two rows are the control runs: Adam and Gauss-Newton from the literature "
+        "start with the true phase functions given (the same "
+     << cfg.budget << " s budget).\n\n"
+     << AcceptanceSection(single, checked_runs, fit_res,
+                          truth_images.held.Relative() / truth_images.fitted.Relative(), cfg.quick);
   md << "## Identifiability\n\nCommand: `" << command << "` (" << date << ")\n\n"
      << IdentifiabilitySection(single, checked_runs, fit_res, frontal_res, jacobian_spp, cfg);
 

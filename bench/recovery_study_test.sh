@@ -8,17 +8,17 @@ trap 'rm -rf "$out"' EXIT
 "$study" --quick --out="$out/study" --threads=2
 r="$out/study/RESULTS.md"
 test -s "$r"
-test -s "$out/study/convergence_adam_lbfgs_ncg.png"
+test -s "$out/study/convergence_literature.png"
 for section in "# Recovery study" "## (a) Single incisor, literature start" \
     "### Parameter error vs truth" "### Image error at the final parameters" \
     "### Time per iteration and where it goes" "### Convergence" "## Fig. 9 ablation" \
     "## (b) 14-tooth jaw" "## Acceptance checks" "## Identifiability" \
     "Standard errors from the photos' noise" "What these photos determine" \
-    "the identified ones within 10 %"; do
+    "the identified ones within 10 %" "vs truth render"; do
   grep -qF -- "$section" "$r" || { echo "RESULTS.md lacks: $section"; exit 1; }
 done
 grep -qF -- "recovery_study --quick --out=$out/study" "$r"
-for opt in adam lbfgs ncg; do
+for opt in adam gauss_newton lbfgs ncg; do
   grep -qE "^\| $opt \| [0-9]" "$r" || { echo "no table row for $opt"; exit 1; }
   test -s "$out/study/single/literature_$opt/fit.json"
 done

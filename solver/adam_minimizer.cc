@@ -41,11 +41,14 @@ std::vector<ceres::ResidualBlockId> AdamMinimizer::DrawBatch(int iteration) cons
   return batch;
 }
 
+int FirstAveragedIteration(double average_tail, int max_iterations) {
+  if (average_tail <= 0) return max_iterations;
+  const int tail = std::max(1, static_cast<int>(std::lround(average_tail * max_iterations)));
+  return std::max(0, max_iterations - tail);
+}
+
 int AdamMinimizer::FirstAveragedStep() const {
-  if (options_.average_tail <= 0) return options_.max_iterations;
-  const int tail =
-      std::max(1, static_cast<int>(std::lround(options_.average_tail * options_.max_iterations)));
-  return std::max(0, options_.max_iterations - tail);
+  return FirstAveragedIteration(options_.average_tail, options_.max_iterations);
 }
 
 void AdamMinimizer::Minimize(AdamState* state) {
@@ -114,11 +117,15 @@ void AdamMinimizer::Minimize(AdamState* state) {
     state->iteration = t + 1;
     if (after_step && !after_step(info, *state)) return;
   }
-  if (state->averaged > 0) {
-    int i = 0;
-    for (size_t b = 0; b < blocks_.size(); ++b) {
-      for (int k = 0; k < sizes_[b]; ++k, ++i) blocks_[b][k] = state->average[i];
-    }
+  ApplyAverage(*state);
+}
+
+void AdamMinimizer::ApplyAverage(const AdamState& state) {
+  if (state.averaged <= 0) return;
+  CHECK_EQ(static_cast<int>(state.average.size()), num_scalars_);
+  int i = 0;
+  for (size_t b = 0; b < blocks_.size(); ++b) {
+    for (int k = 0; k < sizes_[b]; ++k, ++i) blocks_[b][k] = state.average[i];
   }
 }
 

@@ -13,6 +13,10 @@
 
 namespace ivory {
 
+// First 0-based step whose resulting iterate enters the average of the last `average_tail`
+// fraction of `max_iterations` steps (max_iterations when averaging is off).
+int FirstAveragedIteration(double average_tail, int max_iterations);
+
 struct AdamOptions {
   int max_iterations = 100;
   double learning_rate = 0.05;  // step in the unconstrained variables
@@ -67,6 +71,9 @@ class AdamMinimizer {
 
   // First 0-based step whose resulting iterate enters the average.
   int FirstAveragedStep() const;
+  // Stores the iterate average of `state` (if any iterate entered it) in the blocks: what a
+  // completed run returns; for a caller that ends a run early on purpose (a time budget).
+  void ApplyAverage(const AdamState& state);
 
   int num_free_scalars() const { return num_scalars_; }
 

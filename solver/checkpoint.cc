@@ -72,7 +72,8 @@ bool WriteFitScene(const std::string& dir, const Scene& scene, const ParameterLa
 
 bool WriteSolverState(const std::string& path, const SolverState& state, std::string* error) {
   if (!AllFinite(state.u) || !AllFinite(state.adam.m) || !AllFinite(state.adam.v) ||
-      !AllFinite(state.adam.average)) {
+      !AllFinite(state.adam.average) || !AllFinite(state.gauss_newton.hessian) ||
+      !AllFinite(state.gauss_newton.average)) {
     *error = "refusing to write a non-finite solver state to " + path;
     return false;
   }
@@ -89,6 +90,10 @@ bool WriteSolverState(const std::string& path, const SolverState& state, std::st
                {"v", state.adam.v},
                {"averaged", state.adam.averaged},
                {"average", state.adam.average}};
+  j["gauss_newton"] = {{"iteration", state.gauss_newton.iteration},
+                       {"hessian", state.gauss_newton.hessian},
+                       {"averaged", state.gauss_newton.averaged},
+                       {"average", state.gauss_newton.average}};
   return WriteFileAtomic(path, j.dump(1) + "\n", error);
 }
 
@@ -114,6 +119,14 @@ bool ReadSolverState(const std::string& path, SolverState* state, std::string* e
     // Absent in states written before iterate averaging existed.
     s.adam.averaged = j.at("adam").value("averaged", 0);
     s.adam.average = j.at("adam").value("average", std::vector<double>());
+    // Absent in states written before the Gauss–Newton minimiser existed.
+    if (j.contains("gauss_newton")) {
+      const nlohmann::json& gn = j.at("gauss_newton");
+      s.gauss_newton.iteration = gn.at("iteration").get<int>();
+      s.gauss_newton.hessian = gn.at("hessian").get<std::vector<double>>();
+      s.gauss_newton.averaged = gn.at("averaged").get<int>();
+      s.gauss_newton.average = gn.at("average").get<std::vector<double>>();
+    }
     *state = std::move(s);
     return true;
   } catch (const nlohmann::json::exception& e) {

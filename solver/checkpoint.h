@@ -11,17 +11,19 @@
 #include "data/scene.h"
 #include "model/parameter_layout.h"
 #include "solver/adam_minimizer.h"
+#include "solver/gauss_newton_minimizer.h"
 
 namespace ivory {
 
 struct SolverState {
-  std::string optimizer;  // adam, lbfgs, ncg, bfgs
-  int stage = 0;          // index into the schedule
-  int iteration = 0;      // iterations completed (over all stages)
-  int stage_iteration = 0;  // iterations completed in the current stage
-  double seconds = 0;     // wall time spent so far
-  std::vector<double> u;  // unconstrained variables, layout order
-  AdamState adam;         // moments of the current stage (Adam only)
+  std::string optimizer;          // adam, gauss_newton, lbfgs, ncg, bfgs
+  int stage = 0;                  // index into the schedule
+  int iteration = 0;              // iterations completed (over all stages)
+  int stage_iteration = 0;        // iterations completed in the current stage
+  double seconds = 0;             // wall time spent so far
+  std::vector<double> u;          // unconstrained variables, layout order
+  AdamState adam;                 // moments of the current stage (Adam only)
+  GaussNewtonState gauss_newton;  // H and tail average of the current stage (Gauss–Newton only)
 };
 
 // `scene` is the scene as loaded (its base_dir and file names); `physical` the values to write.

@@ -12,6 +12,7 @@
 #include "data/file_util.h"
 #include "data/scene_parameters.h"
 #include "render/progress_bar.h"
+#include "solver/information_matrix.h"
 
 namespace ivory {
 
@@ -191,13 +192,20 @@ bool FitSession::Run(bool* interrupted, std::string* error) {
       state_.stage = stage;
       state_.stage_iteration = 0;
       state_.adam = AdamState();
+      state_.gauss_newton = GaussNewtonState();
     }
     LOG(INFO) << "stage " << stage + 1 << "/" << options_.schedule.size() << ": fitting "
               << options_.schedule[stage].groups.ToString() << " for "
               << options_.schedule[stage].iterations << " iterations (" << options_.optimizer
               << ")";
-    const bool ok = options_.optimizer == "adam" ? RunAdamStage(stage, interrupted, error)
-                                                 : RunLineSearchStage(stage, interrupted, error);
+    bool ok = false;
+    if (options_.optimizer == "adam") {
+      ok = RunAdamStage(stage, interrupted, error);
+    } else if (options_.optimizer == "gauss_newton") {
+      ok = RunGaussNewtonStage(stage, interrupted, error);
+    } else {
+      ok = RunLineSearchStage(stage, interrupted, error);
+    }
     if (!ok) return false;
     if (*interrupted) return Checkpoint(error);
   }
@@ -209,6 +217,49 @@ bool FitSession::Run(bool* interrupted, std::string* error) {
   AppendRow(static_cast<int>(options_.schedule.size()) - 1, loss, HoldoutLoss(),
             evaluator_->Unconstrained());
   return Checkpoint(error);
+}
+
+double FitSession::BeginStochasticStep(int stage, int t) {
+  // Fresh Monte Carlo seeds every iteration: the gradient noise averages out.
+  evaluator_->SetUnconstrained(problem_->u().data());
+  const bool evaluate_holdout = options_.holdout_every > 0 && t % options_.holdout_every == 0;
+  const double holdout = evaluate_holdout ? HoldoutLoss() : kNaN;
+  evaluator_->set_seed(base_seed_ + 1000003u * (stage + 1) + 2u * t + 1u);
+  return holdout;
+}
+
+bool FitSession::EndStochasticStep(int stage, int step, int steps_done, double train,
+                                   double holdout, bool skipped, const std::string& progress_note,
+                                   int first, ProgressBar* bar, bool* write_failed,
+                                   bool* interrupted, std::string* error) {
+  state_.stage_iteration = steps_done;
+  // The parameters this step's loss was evaluated at (the Problem holds the stepped ones).
+  AppendRow(stage, train, holdout, evaluator_->Unconstrained());
+  ++state_.iteration;
+  if (skipped) {
+    LOG(WARNING) << "iteration " << step << ": non-finite loss or gradient; step skipped";
+  }
+  if (options_.progress) {
+    char per_it[32];
+    std::snprintf(per_it, sizeof(per_it), " %.2f s/it", bar->Elapsed() / (steps_done - first));
+    bar->Update(steps_done, "loss " + FormatLoss(train) +
+                                (std::isfinite(holdout) ? " held-out " + FormatLoss(holdout) : "") +
+                                progress_note + per_it);
+  }
+  // The evaluator follows the stepped parameters so that checkpoints write them.
+  evaluator_->SetUnconstrained(problem_->u().data());
+  const bool stop = g_stop_requested.load();
+  if (stop || state_.iteration % options_.checkpoint_every == 0) {
+    if (!Checkpoint(error)) {
+      *write_failed = true;
+      return false;
+    }
+  }
+  if (stop) {
+    *interrupted = true;
+    return false;
+  }
+  return true;
 }
 
 bool FitSession::RunAdamStage(int stage, bool* interrupted, std::string* error) {
@@ -223,48 +274,88 @@ bool FitSession::RunAdamStage(int stage, bool* interrupted, std::string* error) 
   const int first = state_.stage_iteration;  // a resumed stage starts part way
   double holdout = kNaN;
   bool write_failed = false;
-  minimizer.before_evaluation = [&](int t) {
-    // Fresh Monte Carlo seeds every iteration: the gradient noise averages out.
-    evaluator_->SetUnconstrained(problem_->u().data());
-    const bool evaluate_holdout = options_.holdout_every > 0 && t % options_.holdout_every == 0;
-    holdout = evaluate_holdout ? HoldoutLoss() : kNaN;
-    evaluator_->set_seed(base_seed_ + 1000003u * (stage + 1) + 2u * t + 1u);
-  };
+  minimizer.before_evaluation = [&](int t) { holdout = BeginStochasticStep(stage, t); };
   minimizer.after_step = [&](const AdamIteration& it, const AdamState& s) {
     state_.adam = s;
-    state_.stage_iteration = s.iteration;
-    const double train = 2 * it.cost;  // cost = ½ Σ r² = ½ ρ
-    // The parameters this step's loss was evaluated at (the Problem holds the stepped ones).
-    AppendRow(stage, train, holdout, evaluator_->Unconstrained());
-    ++state_.iteration;
-    if (it.skipped) {
-      LOG(WARNING) << "iteration " << it.iteration << ": non-finite loss or gradient; step skipped";
-    }
-    if (options_.progress) {
-      char per_it[32];
-      std::snprintf(per_it, sizeof(per_it), " %.2f s/it", bar.Elapsed() / (s.iteration - first));
-      bar.Update(s.iteration,
-                 "loss " + FormatLoss(train) +
-                     (std::isfinite(holdout) ? " held-out " + FormatLoss(holdout) : "") + per_it);
-    }
-    // The evaluator follows the stepped parameters so that checkpoints write them.
-    evaluator_->SetUnconstrained(problem_->u().data());
-    const bool stop = g_stop_requested.load();
-    if (stop || state_.iteration % options_.checkpoint_every == 0) {
-      if (!Checkpoint(error)) {
-        write_failed = true;
-        return false;
-      }
-    }
-    if (stop) {
-      *interrupted = true;
-      return false;
-    }
-    return true;
+    return EndStochasticStep(stage, it.iteration, s.iteration, 2 * it.cost, holdout, it.skipped, "",
+                             first, &bar, &write_failed, interrupted, error);
   };
   state_.adam.iteration = state_.stage_iteration;
   minimizer.Minimize(&state_.adam);
+  if (*interrupted && options_.average_on_stop) minimizer.ApplyAverage(state_.adam);
   // A completed stage leaves the iterate average in the blocks: the evaluator follows.
+  evaluator_->SetUnconstrained(problem_->u().data());
+  if (options_.progress) std::fputc('\n', stderr);
+  return !write_failed;
+}
+
+Eigen::MatrixXd FitSession::GaussNewtonMatrix(int stage, const std::vector<int>& scalars) const {
+  const auto start = std::chrono::steady_clock::now();
+  RenderOptions render = evaluator_->options().render;
+  render.spp = options_.hessian_spp;
+  const InformationEstimate estimate = EstimateInformation(
+      evaluator_->tracer(), training_, scalars, render, base_seed_ + 7001u * (stage + 1));
+  // ρ_i = (1/M) Σ (C − Cref)², so ∇² ½ Σ ρ_i ≈ (1/M) Σ JᵀJ; and ∂x/∂u per scalar.
+  const std::vector<double> u = evaluator_->Unconstrained();
+  const std::vector<double> dx_du =
+      ChainToUnconstrained(std::vector<double>(u.size(), 1.0), u, evaluator_->layout());
+  const int n = static_cast<int>(scalars.size());
+  Eigen::VectorXd d(n);
+  for (int a = 0; a < n; ++a) d[a] = dx_du[scalars[a]];
+  Eigen::MatrixXd h = estimate.information;
+  std::ostringstream z;
+  z.precision(3);
+  for (int a = 0; a < n; ++a) {
+    const double sd = std::sqrt(estimate.null_variance[a]);
+    z << " " << (sd > 0 ? h(a, a) / sd : 0.0);
+    h(a, a) += options_.hessian_ridge_sds * sd;
+  }
+  h = d.asDiagonal() * h * d.asDiagonal() / evaluator_->normaliser();
+  LOG(INFO) << "Gauss-Newton matrix of " << n << " scalars from " << training_.size()
+            << " photos x 2 Jacobians at " << render.spp << " spp in "
+            << std::chrono::duration<double>(std::chrono::steady_clock::now() - start).count()
+            << " s; information z per scalar:" << z.str();
+  return h;
+}
+
+bool FitSession::RunGaussNewtonStage(int stage, bool* interrupted, std::string* error) {
+  const FitStage& fs = options_.schedule[stage];
+  const std::vector<double*> free = problem_->SetFitGroups(fs.groups, false);
+  // Active scalars: those of the free blocks that the groups fit (layout order, as `free`).
+  const ParameterLayout& layout = evaluator_->layout();
+  const std::vector<bool> mask = PhotoProblem::FreeMask(layout, fs.groups);
+  std::vector<bool> active;
+  std::vector<int> scalars;
+  for (const ParameterBlock& b : layout.blocks()) {
+    const double* p = problem_->u().data() + b.offset;
+    if (std::find(free.begin(), free.end(), p) == free.end()) continue;
+    for (int i = 0; i < b.size; ++i) {
+      active.push_back(mask[b.offset + i]);
+      if (mask[b.offset + i]) scalars.push_back(b.offset + i);
+    }
+  }
+  GaussNewtonOptions gn = options_.gauss_newton;
+  gn.max_iterations = fs.iterations;
+  GaussNewtonMinimizer minimizer(problem_->problem(), free, problem_->residuals(), active, gn);
+  minimizer.compute_hessian = [&] {
+    evaluator_->SetUnconstrained(problem_->u().data());
+    return GaussNewtonMatrix(stage, scalars);
+  };
+  ProgressBar bar("stage " + std::to_string(stage + 1) + " gauss_newton", fs.iterations);
+  const int first = state_.stage_iteration;
+  double holdout = kNaN;
+  bool write_failed = false;
+  minimizer.before_evaluation = [&](int t) { holdout = BeginStochasticStep(stage, t); };
+  minimizer.after_step = [&](const GaussNewtonIteration& it, const GaussNewtonState& s) {
+    state_.gauss_newton = s;
+    char step[48];
+    std::snprintf(step, sizeof(step), " step %.3f%s", it.step_norm, it.clamped ? " (clamped)" : "");
+    return EndStochasticStep(stage, it.iteration, s.iteration, 2 * it.cost, holdout, it.skipped,
+                             step, first, &bar, &write_failed, interrupted, error);
+  };
+  state_.gauss_newton.iteration = state_.stage_iteration;
+  minimizer.Minimize(&state_.gauss_newton);
+  if (*interrupted && options_.average_on_stop) minimizer.ApplyAverage(state_.gauss_newton);
   evaluator_->SetUnconstrained(problem_->u().data());
   if (options_.progress) std::fputc('\n', stderr);
   return !write_failed;

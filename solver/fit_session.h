@@ -9,8 +9,10 @@
 #include <string>
 #include <vector>
 
+#include "render/progress_bar.h"
 #include "solver/adam_minimizer.h"
 #include "solver/checkpoint.h"
+#include "solver/gauss_newton_minimizer.h"
 #include "solver/photo_problem.h"
 #include "solver/scene_evaluator.h"
 
@@ -22,18 +24,30 @@ struct FitStage {
 };
 
 struct FitOptions {
-  std::string optimizer = "adam";  // adam, lbfgs, ncg, bfgs
+  std::string optimizer = "adam";  // adam, gauss_newton, lbfgs, ncg, bfgs
   std::vector<FitStage> schedule;
-  AdamOptions adam;                // max_iterations is taken from each stage
+  AdamOptions adam;                 // max_iterations is taken from each stage
+  GaussNewtonOptions gauss_newton;  // likewise
+  // Samples per pixel of each of the two Jacobian renders per training photo from which
+  // Gauss–Newton estimates its matrix at the start of a stage.
+  int hessian_spp = 64;
+  // The estimate's diagonal gets this many of its own noise SDs added (a ridge): a direction the
+  // estimate cannot tell from its noise must not get a huge step from the noise's near-zero
+  // eigenvalues. The noise SD of H_ii is sqrt(Σ_rows (J₁J₂)²) (InformationEstimate).
+  double hessian_ridge_sds = 3.0;
   // Per-group multipliers of Adam's learning rate (enamel, dentin, shape, surface, gums,
   // diffuse), by the group of the parameter block.
   double lr_scale_shape = 0.5;
   double lr_scale_surface = 0.5;
-  int checkpoint_every = 5;        // iterations; also at the end and on a stop request
-  int holdout_every = 1;           // evaluate the held-out photos every N iterations
+  int checkpoint_every = 5;  // iterations; also at the end and on a stop request
+  int holdout_every = 1;     // evaluate the held-out photos every N iterations
   std::string out_dir;
   bool resume = false;
-  bool progress = true;            // progress bar on stderr
+  bool progress = true;  // progress bar on stderr
+  // When a stop request ends an Adam or Gauss–Newton stage inside its averaged tail, return
+  // (and checkpoint) the average of the tail so far instead of the last iterate. For runs cut
+  // by a time budget (the recovery study); such a checkpoint does not resume bit for bit.
+  bool average_on_stop = false;
 };
 
 struct ConvergenceRow {
@@ -69,6 +83,17 @@ class FitSession {
 
  private:
   bool RunAdamStage(int stage, bool* interrupted, std::string* error);
+  // The stochastic minimisers' hooks. Before step t: the evaluator at the Problem's values,
+  // the held-out loss when due (returned, NaN otherwise), fresh seeds. After a step (cost =
+  // ½ ρ, so train = ρ): log, progress, checkpoint, stop request; false stops the minimiser.
+  double BeginStochasticStep(int stage, int t);
+  bool EndStochasticStep(int stage, int step, int steps_done, double train, double holdout,
+                         bool skipped, const std::string& progress_note, int first,
+                         ProgressBar* bar, bool* write_failed, bool* interrupted,
+                         std::string* error);
+  bool RunGaussNewtonStage(int stage, bool* interrupted, std::string* error);
+  // H of the cost ½ Σ ρ_i over the active scalars (layout indices), in unconstrained variables.
+  Eigen::MatrixXd GaussNewtonMatrix(int stage, const std::vector<int>& scalars) const;
   bool RunLineSearchStage(int stage, bool* interrupted, std::string* error);
   void AppendRow(int stage, double train_loss, double holdout_loss, const std::vector<double>& u);
   bool Checkpoint(std::string* error);

@@ -3,9 +3,12 @@
 #include <ceres/ceres.h>
 #include <gtest/gtest.h>
 
+#include <Eigen/Dense>
 #include <cmath>
 
+#include "render/path_sampler.h"
 #include "solver/adam_minimizer.h"
+#include "solver/gauss_newton_minimizer.h"
 
 namespace ivory {
 namespace {
@@ -157,6 +160,27 @@ TEST(AdamMinimizerTest, ReturnsTheMeanOfTheTailIterates) {
   EXPECT_EQ(std::vector<double>(q.x.begin(), q.x.end()), last);
 }
 
+TEST(AdamMinimizerTest, ApplyAverageAfterAnEarlyStopGivesTheTailSoFar) {
+  AnalyticProblem p;
+  AdamOptions options;
+  options.max_iterations = 40;
+  options.average_tail = 0.25;  // steps 30..39
+  options.minibatch = 1;
+  AdamMinimizer adam(&p.problem, {p.x.data(), p.x.data() + 2}, p.residuals, options);
+  std::vector<double> sum(p.x.size(), 0.0);
+  adam.after_step = [&](const AdamIteration& it, const AdamState&) {
+    if (it.iteration >= 30) {
+      for (size_t i = 0; i < sum.size(); ++i) sum[i] += p.x[i];
+    }
+    return it.iteration < 35;  // a budget ends the run after 6 averaged steps
+  };
+  AdamState state;
+  adam.Minimize(&state);
+  ASSERT_EQ(state.averaged, 6);
+  adam.ApplyAverage(state);
+  for (size_t i = 0; i < sum.size(); ++i) EXPECT_NEAR(p.x[i], sum[i] / 6, 1e-12);
+}
+
 TEST(AdamMinimizerTest, StopsWhenTheHookSaysSoAndSkipsNonFiniteSteps) {
   AnalyticProblem p;
   AdamOptions options;
@@ -181,6 +205,203 @@ TEST(AdamMinimizerTest, StopsWhenTheHookSaysSoAndSkipsNonFiniteSteps) {
   nan_adam.Minimize(&nan_state);
   EXPECT_EQ(skipped, 100);
   for (int i = 0; i < 3; ++i) EXPECT_EQ(q.x[i], before[i]);
+}
+
+// ---- Gauss–Newton.
+
+// r = sqrt(Σ_i w_i (x_i − a_i − e_i)²): a quadratic whose target moves by *e, the stand-in for
+// the photos' and renders' Monte Carlo noise (an independent draw per iteration).
+class NoisyQuadraticCost : public ceres::DynamicCostFunction {
+ public:
+  NoisyQuadraticCost(std::vector<double> a, std::vector<double> w, const std::vector<double>* e)
+      : a_(std::move(a)), w_(std::move(w)), e_(e) {
+    AddParameterBlock(static_cast<int>(a_.size()));
+    SetNumResiduals(1);
+  }
+  bool Evaluate(double const* const* p, double* r, double** j) const override {
+    double f = 0;
+    std::vector<double> g(a_.size());
+    for (size_t i = 0; i < a_.size(); ++i) {
+      const double d = p[0][i] - a_[i] - (*e_)[i];
+      f += w_[i] * d * d;
+      g[i] = 2 * w_[i] * d;
+    }
+    r[0] = std::sqrt(f);
+    if (j && j[0]) {
+      for (size_t i = 0; i < a_.size(); ++i) j[0][i] = r[0] > 0 ? g[i] / (2 * r[0]) : 0.0;
+    }
+    return true;
+  }
+
+ private:
+  std::vector<double> a_, w_;
+  const std::vector<double>* e_;
+};
+
+// Gaussian draws keyed by (seed, t, i): resumed runs draw the same noise.
+double Normal(uint64_t seed, int t, int i) {
+  const uint64_t k = MixBits(seed ^ MixBits(uint64_t(t) * 131 + uint64_t(i) + 1));
+  const double u1 = (double(MixBits(k) >> 11) + 0.5) * 0x1.0p-53;
+  const double u2 = (double(MixBits(k + 1) >> 11) + 0.5) * 0x1.0p-53;
+  return std::sqrt(-2 * std::log(u1)) * std::cos(2 * M_PI * u2);
+}
+
+// Cost ½ r² = ½ Σ w_i (x_i − a_i − e_i)²: H = diag(w), the minimum x = a + e.
+struct NoisyQuadratic {
+  std::vector<double> a = {0.5, -1.0, 2.0}, w = {1.0, 4.0, 0.25};
+  std::vector<double> x = {1.5, 0.0, 1.0}, e = {0, 0, 0};
+  ceres::Problem problem;
+  std::vector<ceres::ResidualBlockId> residuals;
+  NoisyQuadratic() {
+    residuals.push_back(
+        problem.AddResidualBlock(new NoisyQuadraticCost(a, w, &e), nullptr, x.data()));
+  }
+  Eigen::MatrixXd Hessian() const { return Eigen::Vector3d(w[0], w[1], w[2]).asDiagonal(); }
+};
+
+TEST(GaussNewtonMinimizerTest, ConvergesOnACoupledAnalyticFunction) {
+  AnalyticProblem p;
+  GaussNewtonOptions options;
+  options.max_iterations = 200;
+  options.average_tail = 0;
+  GaussNewtonMinimizer gn(&p.problem, {p.x.data(), p.x.data() + 2}, p.residuals,
+                          std::vector<bool>(4, true), options);
+  int hessians = 0;
+  // H of the quadratic part at the minimum (the coupling term vanishes there): the fixed H is
+  // not the Hessian along the way, so this also tests that a mismatched H still converges.
+  gn.compute_hessian = [&] {
+    ++hessians;
+    return Eigen::Vector4d(1.5, 2.5, 1.5, 5.0).asDiagonal().toDenseMatrix();
+  };
+  bool clamped = false;
+  gn.after_step = [&](const GaussNewtonIteration& it, const GaussNewtonState&) {
+    clamped = clamped || it.clamped;
+    EXPECT_LE(it.step_norm, options.max_step + 1e-15);
+    return true;
+  };
+  GaussNewtonState state;
+  gn.Minimize(&state);
+  EXPECT_EQ(hessians, 1);
+  EXPECT_EQ(state.iteration, 200);
+  EXPECT_TRUE(clamped) << "the first steps (distance ~2.5) exceed max_step";
+  EXPECT_LT(p.MaxError(), 1e-8);
+}
+
+TEST(GaussNewtonMinimizerTest, TailAverageHasTheVarianceOfTheNoiseOverTheTailLength) {
+  // With the exact H, x_{t+1} = (1 − η) x_t + η (a + e_t): the iterates are AR(1) around a with
+  // variance η/(2 − η) σ², and the mean of N tail iterates has variance ≈ σ²/N whatever η.
+  const double sigma = 0.05;
+  const int kRuns = 400;
+  GaussNewtonOptions options;
+  options.max_iterations = 80;  // tail: the last 40
+  options.step_fraction = 0.5;
+  options.max_step = 10;
+  double sum[3] = {0, 0, 0}, sum2[3] = {0, 0, 0};
+  for (int run = 0; run < kRuns; ++run) {
+    NoisyQuadratic q;
+    GaussNewtonMinimizer gn(&q.problem, {q.x.data()}, q.residuals, {true, true, true}, options);
+    gn.compute_hessian = [&] { return q.Hessian(); };
+    gn.before_evaluation = [&](int t) {
+      for (int i = 0; i < 3; ++i) q.e[i] = sigma * Normal(run, t, i);
+    };
+    GaussNewtonState state;
+    gn.Minimize(&state);
+    ASSERT_EQ(state.averaged, 40);
+    for (int i = 0; i < 3; ++i) {
+      const double d = q.x[i] - q.a[i];
+      sum[i] += d;
+      sum2[i] += d * d;
+    }
+  }
+  // The AR(1) mean's exact variance for N = 40, φ = 1 − η, started at stationarity, is within
+  // 5 % of σ²/N; the start's transient (φ^40 ≈ 1e-12) is gone.
+  const double predicted = sigma * sigma / 40;
+  for (int i = 0; i < 3; ++i) {
+    const double mean = sum[i] / kRuns;
+    const double variance = sum2[i] / kRuns - mean * mean;
+    // Sample variance of 400 normal draws: relative SD sqrt(2/399) = 7 %; allow 4 SD + 5 %.
+    EXPECT_NEAR(variance / predicted, 1.0, 0.33) << "scalar " << i;
+    EXPECT_NEAR(mean, 0.0, 4 * std::sqrt(predicted / kRuns)) << "scalar " << i;
+  }
+}
+
+TEST(GaussNewtonMinimizerTest, ResumingFromAStateContinuesBitForBit) {
+  GaussNewtonOptions options;
+  options.max_iterations = 60;
+  options.step_fraction = 0.3;
+  auto run = [&](NoisyQuadratic* q, GaussNewtonState* state, int stop_after, int* hessians) {
+    GaussNewtonMinimizer gn(&q->problem, {q->x.data()}, q->residuals, {true, true, true}, options);
+    gn.compute_hessian = [&] {
+      ++*hessians;
+      return q->Hessian();
+    };
+    gn.before_evaluation = [&](int t) {
+      for (int i = 0; i < 3; ++i) q->e[i] = 0.1 * Normal(7, t, i);
+    };
+    gn.after_step = [&](const GaussNewtonIteration& it, const GaussNewtonState&) {
+      return it.iteration < stop_after;
+    };
+    gn.Minimize(state);
+  };
+  int hessians = 0;
+  NoisyQuadratic straight;
+  GaussNewtonState sa;
+  run(&straight, &sa, 1000, &hessians);
+  NoisyQuadratic split;
+  GaussNewtonState sb;
+  run(&split, &sb, 41, &hessians);  // a kill inside the averaged tail (steps 30..59)
+  ASSERT_EQ(sb.iteration, 42);
+  ASSERT_EQ(sb.averaged, 12);
+  EXPECT_EQ(hessians, 2);
+  NoisyQuadratic resumed;
+  resumed.x = split.x;
+  GaussNewtonState sc = sb;
+  run(&resumed, &sc, 1000, &hessians);
+  EXPECT_EQ(hessians, 2) << "a resumed stage reuses the stored H";
+  EXPECT_EQ(sc.iteration, 60);
+  EXPECT_EQ(resumed.x, straight.x);
+  EXPECT_EQ(sc.average, sa.average);
+}
+
+TEST(GaussNewtonMinimizerTest, HoldsInactiveScalarsAndSkipsNonFiniteSteps) {
+  NoisyQuadratic q;
+  GaussNewtonOptions options;
+  options.max_iterations = 30;
+  GaussNewtonMinimizer gn(&q.problem, {q.x.data()}, q.residuals, {true, false, true}, options);
+  EXPECT_EQ(gn.num_active(), 2);
+  gn.compute_hessian = [&] { return Eigen::Vector2d(q.w[0], q.w[2]).asDiagonal().toDenseMatrix(); };
+  GaussNewtonState state;
+  gn.Minimize(&state);
+  EXPECT_EQ(q.x[1], 0.0);
+  EXPECT_NEAR(q.x[0], q.a[0], 1e-3);
+  EXPECT_NEAR(q.x[2], q.a[2], 1e-3);
+  EXPECT_EQ(state.hessian.size(), 4u);
+
+  NoisyQuadratic n;
+  n.x[0] = std::nan("");
+  const std::vector<double> before = n.x;
+  GaussNewtonMinimizer nan_gn(&n.problem, {n.x.data()}, n.residuals, {true, true, true}, options);
+  nan_gn.compute_hessian = [&] { return n.Hessian(); };
+  int skipped = 0;
+  nan_gn.after_step = [&](const GaussNewtonIteration& it, const GaussNewtonState&) {
+    skipped += it.skipped;
+    return it.iteration < 9;
+  };
+  GaussNewtonState nan_state;
+  nan_gn.Minimize(&nan_state);
+  EXPECT_EQ(skipped, 10);
+  EXPECT_EQ(n.x[1], before[1]);
+  EXPECT_EQ(n.x[2], before[2]);
+}
+
+TEST(GaussNewtonMinimizerTest, RegularisedInverseFloorsSmallAndNegativeEigenvalues) {
+  // Eigenvalues 4, 1e-9, -2 in a rotated basis: the inverse has 1/4 and twice 1/(1e-4 * 4).
+  const Eigen::Matrix3d q = Eigen::AngleAxisd(0.7, Eigen::Vector3d(1, 2, 3).normalized()).matrix();
+  const Eigen::Matrix3d h = q * Eigen::Vector3d(4, 1e-9, -2).asDiagonal() * q.transpose();
+  const Eigen::MatrixXd inv = GaussNewtonMinimizer::RegularisedInverse(h, 1e-4);
+  const Eigen::Matrix3d expected =
+      q * Eigen::Vector3d(0.25, 1 / 4e-4, 1 / 4e-4).asDiagonal() * q.transpose();
+  EXPECT_LT((inv - expected).cwiseAbs().maxCoeff(), 1e-9 * expected.cwiseAbs().maxCoeff());
 }
 
 class LineSearchTest : public ::testing::TestWithParam<ceres::LineSearchDirectionType> {};

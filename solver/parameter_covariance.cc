@@ -10,6 +10,7 @@
 #include "data/scene_parameters.h"
 #include "model/parameter_layout.h"
 #include "render/volume_path_tracer.h"
+#include "solver/information_matrix.h"
 
 namespace ivory {
 
@@ -44,12 +45,10 @@ bool EstimateParameterCovariance(const Scene& scene, const std::vector<int>& pho
   const double samples_per_photo_pixel =
       double(options.photo_spp) * options.downsample * options.downsample;
 
-  Eigen::MatrixXd a = Eigen::MatrixXd::Zero(n, n), b = Eigen::MatrixXd::Zero(n, n);
-  // Σ over rows of (J₁ J₂)² per parameter: the variance of A_ii if the column were pure noise.
-  Eigen::VectorXd a_null_variance = Eigen::VectorXd::Zero(n);
+  // ---- Per-pixel variance of each photo, from the spread of repeated renders.
+  std::vector<std::vector<double>> variances;
   for (int photo_index : photos) {
     const Photo& photo = scene.images[photo_index];
-    // ---- Per-pixel variance of the photo, from the spread of repeated renders.
     std::vector<std::vector<Rgb>> renders;
     render.spp = options.variance_spp;
     for (int r = 0; r < options.variance_renders; ++r) {
@@ -68,28 +67,15 @@ bool EstimateParameterCovariance(const Scene& scene, const std::vector<int>& pho
       const Rgb per_sample = ss / (options.variance_renders - 1) * options.variance_spp;
       for (int c = 0; c < 3; ++c) variance[3 * p + c] = per_sample[c] / samples_per_photo_pixel;
     }
-    // ---- Two independent Jacobians of the expected image.
-    render.spp = options.jacobian_spp;
-    Eigen::MatrixXd j[2];
-    for (int k = 0; k < 2; ++k) {
-      render.seed = options.seed * 2000003u + 13u * photo_index + 1000u * (k + 1);
-      const Eigen::MatrixXd full = tracer.RenderJacobian(photo.camera_index, photo.light_index,
-                                                         layout, render, GradientPassOptions());
-      j[k].resize(full.rows(), n);
-      for (int c = 0; c < n; ++c) j[k].col(c) = full.col(out.parameters[c]);
-    }
-    for (size_t p = 0; p < pixels; ++p) {
-      if (!photo.mask.pixels.empty() && photo.mask.pixels[p] == 0) {
-        for (int k = 0; k < 2; ++k) j[k].middleRows(3 * p, 3).setZero();
-      }
-    }
-    const Eigen::VectorXd v = Eigen::Map<const Eigen::VectorXd>(variance.data(), variance.size());
-    const Eigen::MatrixXd cross = j[0].transpose() * j[1];
-    const Eigen::MatrixXd weighted = j[0].transpose() * v.asDiagonal() * j[1];
-    a += 0.5 * (cross + cross.transpose());
-    a_null_variance += (j[0].array() * j[1].array()).square().colwise().sum().matrix().transpose();
-    b += 0.5 * (weighted + weighted.transpose());
+    variances.push_back(std::move(variance));
   }
+  // ---- A and B from two independent Jacobians of the expected image.
+  render.spp = options.jacobian_spp;
+  const InformationEstimate estimate =
+      EstimateInformation(tracer, photos, out.parameters, render, options.seed, &variances);
+  const Eigen::MatrixXd& a = estimate.information;
+  const Eigen::MatrixXd& b = estimate.weighted;
+  const Eigen::VectorXd& a_null_variance = estimate.null_variance;
   // ---- Sandwich covariance A⁻¹ B A⁻¹, in relative units (column i scaled by |x_i|) so that
   // eigenvalues of different parameters compare. Directions whose information is not positive
   // above the noise of the estimate (A is a cross product of two noisy Jacobians and may be

@@ -27,10 +27,10 @@ struct SceneEvaluatorOptions {
 };
 
 struct PhotoEvaluation {
-  double loss = 0;                 // ρ_i
+  double loss = 0;                        // ρ_i
   std::vector<double> gradient_u;         // ∂ρ_i/∂u when requested
   std::vector<double> gradient_physical;  // ∂ρ_i/∂x (physical values) when requested
-  std::vector<Rgb> rendered;       // C^A, when requested
+  std::vector<Rgb> rendered;              // C^A, when requested
   RenderStats image_stats, gradient_stats;
 };
 
@@ -41,6 +41,7 @@ class SceneEvaluator {
 
   const ParameterLayout& layout() const { return layout_; }
   const Scene& scene() const { return *scene_; }
+  const VolumePathTracer& tracer() const { return *tracer_; }  // at the current parameters
   int num_photos() const { return static_cast<int>(scene_->images.size()); }
   const SceneEvaluatorOptions& options() const { return options_; }
 

@@ -27,9 +27,13 @@
 DEFINE_string(scene, "", "Capture to fit (ivory.scene/1 with photos), e.g. capture/scene.json.");
 DEFINE_string(out, "", "Output folder: fit.json, convergence.csv/.png, compare/*.png.");
 DEFINE_string(optimizer, "adam",
-              "adam (ours, stochastic) or a Ceres line search: lbfgs, ncg, bfgs.");
+              "adam (ours, stochastic), gauss_newton (ours: stochastic gradients preconditioned "
+              "by the photos' Gauss-Newton matrix, estimated once per stage) or a Ceres line "
+              "search: lbfgs, ncg, bfgs.");
 DEFINE_int32(iterations, 60, "Iterations in all (split over the stages with --staged).");
-DEFINE_int32(spp, 8, "Samples per pixel of the image pass.");
+DEFINE_int32(spp, 0,
+             "Samples per pixel of the image pass (0: 32 for gauss_newton, whose steps are "
+             "only as good as each gradient; 8 for the others).");
 DEFINE_int32(gradient_spp, 0, "Samples per pixel of the gradient pass (0: --spp).");
 DEFINE_uint64(seed, 0, "Base random seed (0: the scene's render.seed).");
 DEFINE_int32(threads, 0, "Render threads (0: every core). Results do not depend on it.");
@@ -62,9 +66,16 @@ DEFINE_bool(staged, false,
 DEFINE_double(learning_rate, 0.05, "Adam step size in the unconstrained variables.");
 DEFINE_double(lr_decay, 0.99, "Adam learning-rate decay per iteration.");
 DEFINE_double(average_tail, 0.5,
-              "Adam: average the iterates of this last fraction of each stage and return the "
+              "Adam and gauss_newton: average the iterates of this last fraction of each stage and "
+              "return the "
               "average (Polyak averaging; the Monte Carlo gradient noise scatters single "
               "iterates). 0: return the last iterate.");
+DEFINE_double(gn_step, 0.5,
+              "gauss_newton: fraction of the Gauss-Newton step taken per iteration (smaller: "
+              "less scatter of the iterates, slower approach).");
+DEFINE_int32(hessian_spp, 64,
+             "gauss_newton: samples per pixel of each of the two Jacobian renders per training "
+             "photo that estimate the Gauss-Newton matrix at the start of each stage.");
 DEFINE_int32(minibatch, 0, "Adam: photos per step (0: all training photos).");
 DEFINE_int32(checkpoint_every, 5, "Write fit.json and solver_state.json every N iterations.");
 DEFINE_int32(holdout_every, 1, "Evaluate the held-out photos every N iterations.");
@@ -197,22 +208,23 @@ int Main() {
   }
   if (!dump && !standard_errors && FLAGS_out.empty())
     return Fail(kExitBadInput, "--out is required (see --help)");
-  if (FLAGS_optimizer != "adam" && FLAGS_optimizer != "lbfgs" && FLAGS_optimizer != "ncg" &&
-      FLAGS_optimizer != "bfgs") {
-    return Fail(kExitBadInput,
-                "--optimizer=" + FLAGS_optimizer + ": expected adam, lbfgs, ncg or bfgs");
+  if (FLAGS_optimizer != "adam" && FLAGS_optimizer != "gauss_newton" &&
+      FLAGS_optimizer != "lbfgs" && FLAGS_optimizer != "ncg" && FLAGS_optimizer != "bfgs") {
+    return Fail(kExitBadInput, "--optimizer=" + FLAGS_optimizer +
+                                   ": expected adam, gauss_newton, lbfgs, ncg or bfgs");
   }
   if (FLAGS_init != "literature" && FLAGS_init != "grid") {
     return Fail(kExitBadInput, "--init=" + FLAGS_init + ": expected literature or grid");
   }
-  if (FLAGS_iterations < 0 || FLAGS_spp < 1 || FLAGS_gradient_spp < 0 || FLAGS_downsample < 1 ||
+  if (FLAGS_iterations < 0 || FLAGS_spp < 0 || FLAGS_gradient_spp < 0 || FLAGS_downsample < 1 ||
       FLAGS_checkpoint_every < 1 || FLAGS_minibatch < 0 || FLAGS_learning_rate <= 0 ||
       FLAGS_lr_decay <= 0 || FLAGS_lr_decay > 1 || FLAGS_average_tail < 0 ||
-      FLAGS_average_tail > 1) {
+      FLAGS_average_tail > 1 || FLAGS_gn_step <= 0 || FLAGS_gn_step > 1 || FLAGS_hessian_spp < 1) {
     return Fail(kExitBadInput,
-                "out of range: need --iterations >= 0, --spp >= 1, --gradient_spp >= 0, "
+                "out of range: need --iterations >= 0, --spp >= 0, --gradient_spp >= 0, "
                 "--downsample >= 1, --checkpoint_every >= 1, --minibatch >= 0, "
-                "--learning_rate > 0, 0 < --lr_decay <= 1, 0 <= --average_tail <= 1");
+                "--learning_rate > 0, 0 < --lr_decay <= 1, 0 <= --average_tail <= 1, "
+                "0 < --gn_step <= 1, --hessian_spp >= 1");
   }
   std::string error;
   FitGroups groups;
@@ -258,8 +270,9 @@ int Main() {
               << result.g.transpose();
   }
 
+  const int spp = FLAGS_spp > 0 ? FLAGS_spp : (FLAGS_optimizer == "gauss_newton" ? 32 : 8);
   SceneEvaluatorOptions eopts;
-  eopts.render.spp = FLAGS_spp;
+  eopts.render.spp = spp;
   eopts.render.seed = FLAGS_seed;
   eopts.render.threads = FLAGS_threads;
   eopts.render.max_depth = FLAGS_max_depth;
@@ -274,6 +287,9 @@ int Main() {
   fopts.adam.decay = FLAGS_lr_decay;
   fopts.adam.average_tail = FLAGS_average_tail;
   fopts.adam.minibatch = FLAGS_minibatch;
+  fopts.gauss_newton.step_fraction = FLAGS_gn_step;
+  fopts.gauss_newton.average_tail = FLAGS_average_tail;
+  fopts.hessian_spp = FLAGS_hessian_spp;
   fopts.checkpoint_every = FLAGS_checkpoint_every;
   fopts.holdout_every = FLAGS_holdout_every;
   fopts.out_dir = FLAGS_out;
@@ -310,7 +326,7 @@ int Main() {
   if (FLAGS_compare) {
     if (!MakeDirectories(FLAGS_out + "/compare", &error)) return Fail(1, error);
     // The comparison renders use more samples than the fit, so that what differs is the fit.
-    evaluator.set_spp(std::max(FLAGS_compare_spp, FLAGS_spp));
+    evaluator.set_spp(std::max(FLAGS_compare_spp, spp));
     const int width = working.cameras[0].width;
     const int upscale =
         FLAGS_compare_upscale > 0 ? FLAGS_compare_upscale : std::max(1, 256 / std::max(1, width));
@@ -356,8 +372,9 @@ int Main() {
 int main(int argc, char** argv) {
   gflags::SetUsageMessage(
       "fits the appearance parameters of a capture to its photos.\n"
-      "  ivory_solve --scene=capture/scene.json --out=fit [--optimizer=adam|lbfgs|ncg|bfgs]\n"
-      "              [--iterations=N] [--spp=N] [--holdout=camera:right,light:L05] [--resume]\n"
+      "  ivory_solve --scene=capture/scene.json --out=fit [--optimizer=adam|gauss_newton|\n"
+      "              lbfgs|ncg|bfgs] [--iterations=N] [--spp=N]\n"
+      "              [--holdout=camera:right,light:L05] [--resume]\n"
       "  ivory_solve --scene=capture/scene.json --iterations=0 --dump_gradient=grad.json\n"
       "Writes OUT/fit.json (the scene with the fitted parameters), OUT/convergence.csv and .png,\n"
       "OUT/compare/*.png, and a table of initial / final (/ true) parameters on stdout.");

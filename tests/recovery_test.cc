@@ -1,5 +1,5 @@
 // Recovery of the enamel extinction and albedo of a homogeneous tooth from synthetic photos,
-// with Adam and with Ceres' L-BFGS, through the whole solver (FitSession on PhotoProblem).
+// with Adam, Gauss–Newton and Ceres' L-BFGS, through the whole solver (FitSession on PhotoProblem).
 #include <gtest/gtest.h>
 
 #include <cmath>
@@ -137,6 +137,26 @@ TEST(RecoveryTest, LbfgsRecoversEnamelExtinctionAndAlbedo) {
   std::string error;
   ASSERT_TRUE(session.Run(&interrupted, &error)) << error;
   ExpectRecovered(evaluator, session, Rgb(0.10, 0.10, 0.30));
+  ExpectLossDecreased(capture, session);
+}
+
+// Gauss–Newton: H from two 32 spp Jacobian renders at the start, then damped steps with fresh
+// seeds and the tail average. Fewer iterations than Adam: each step is scaled by what the photos
+// determine, not by the gradient's noise.
+TEST(RecoveryTest, GaussNewtonRecoversEnamelExtinctionAndAlbedo) {
+  TempDir dir("recovery-gauss-newton");
+  SceneEvaluatorOptions eo;
+  eo.render.spp = 8;
+  eo.render.seed = 7;
+  const Scene capture = MakeCapture();
+  SceneEvaluator evaluator(capture, eo);
+  FitOptions options = EnamelOnly("gauss_newton", 30, dir.path());
+  options.hessian_spp = 32;
+  FitSession session(evaluator.scene(), &evaluator, {0, 1, 2}, {3}, options);
+  bool interrupted = false;
+  std::string error;
+  ASSERT_TRUE(session.Run(&interrupted, &error)) << error;
+  ExpectRecovered(evaluator, session, Rgb::Constant(0.05));
   ExpectLossDecreased(capture, session);
 }
 

@@ -72,6 +72,7 @@ TEST_F(SolveCliTest, BadInputExitsTwoWithAMessage) {
       {Common() + out + " --holdout=nonsense", "nonsense"},
       {Common() + out + " --fit=enamel,teeth", "teeth"},
       {Common() + out + " --downsample=0", "--downsample"},
+      {Common() + out + " --optimizer=gauss_newton --gn_step=0", "--gn_step"},
       {Common() + " --dump_gradient=" + dir_->path() + "/g.json", "--iterations=0"},
   };
   for (const Case& c : cases) {
@@ -146,6 +147,29 @@ TEST_F(SolveCliTest, ResumeContinuesBitForBit) {
   r = RunCommand(kSolve + Common() + " --optimizer=lbfgs --out=" + b + " --iterations=8 --resume");
   EXPECT_NE(r.status, 0);
   EXPECT_NE(r.output.find("adam"), std::string::npos) << r.output;
+}
+
+// Gauss–Newton keeps its matrix in solver_state.json: a resumed run does not re-estimate it
+// (that would draw other Jacobian samples) and continues bit for bit.
+TEST_F(SolveCliTest, GaussNewtonResumeContinuesBitForBit) {
+  const std::string a = dir_->path() + "/gn_straight", b = dir_->path() + "/gn_split";
+  const std::string args = Common() +
+                           " --optimizer=gauss_newton --hessian_spp=2 --checkpoint_every=2 "
+                           "--average_tail=0 --fit=enamel";
+  Result r = RunCommand(kSolve + args + " --out=" + a + " --iterations=6");
+  ASSERT_EQ(r.status, 0) << r.output;
+  r = RunCommand(kSolve + args + " --out=" + b + " --iterations=3");
+  ASSERT_EQ(r.status, 0) << r.output;
+  EXPECT_NE(StateU(a), StateU(b));
+  r = RunCommand(kSolve + args + " --out=" + b + " --iterations=6 --resume");
+  ASSERT_EQ(r.status, 0) << r.output;
+  EXPECT_EQ(r.output.find("Gauss-Newton matrix"), std::string::npos)
+      << "the resumed stage re-estimated H:\n"
+      << r.output;
+  EXPECT_EQ(StateU(a), StateU(b));
+  std::ifstream in(b + "/solver_state.json");
+  const nlohmann::json state = nlohmann::json::parse(in);
+  EXPECT_EQ(state.at("gauss_newton").at("hessian").size(), 36u);  // 6 enamel scalars
 }
 
 TEST_F(SolveCliTest, SigtermLeavesAValidFit) {

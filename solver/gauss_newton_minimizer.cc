@@ -1,0 +1,129 @@
+#include "solver/gauss_newton_minimizer.h"
+
+#include <glog/logging.h>
+
+#include <Eigen/Dense>
+#include <algorithm>
+#include <cmath>
+
+#include "solver/adam_minimizer.h"
+
+namespace ivory {
+
+GaussNewtonMinimizer::GaussNewtonMinimizer(ceres::Problem* problem, std::vector<double*> blocks,
+                                           std::vector<ceres::ResidualBlockId> residuals,
+                                           std::vector<bool> active,
+                                           const GaussNewtonOptions& options)
+    : problem_(problem),
+      blocks_(std::move(blocks)),
+      residuals_(std::move(residuals)),
+      active_(std::move(active)),
+      options_(options) {
+  for (double* b : blocks_) {
+    sizes_.push_back(problem_->ParameterBlockSize(b));
+    num_scalars_ += sizes_.back();
+  }
+  CHECK_EQ(static_cast<int>(active_.size()), num_scalars_) << "one active flag per free scalar";
+  num_active_ = static_cast<int>(std::count(active_.begin(), active_.end(), true));
+  CHECK(options_.step_fraction > 0 && options_.max_step > 0 && options_.min_relative_eigenvalue > 0)
+      << "invalid GaussNewtonOptions";
+}
+
+std::vector<double*> GaussNewtonMinimizer::ActiveScalars() const {
+  std::vector<double*> out;
+  int i = 0;
+  for (size_t b = 0; b < blocks_.size(); ++b) {
+    for (int k = 0; k < sizes_[b]; ++k, ++i) {
+      if (active_[i]) out.push_back(blocks_[b] + k);
+    }
+  }
+  return out;
+}
+
+int GaussNewtonMinimizer::FirstAveragedStep() const {
+  return FirstAveragedIteration(options_.average_tail, options_.max_iterations);
+}
+
+Eigen::MatrixXd GaussNewtonMinimizer::RegularisedInverse(const Eigen::MatrixXd& h,
+                                                         double min_relative_eigenvalue) {
+  const Eigen::SelfAdjointEigenSolver<Eigen::MatrixXd> eig(0.5 * (h + h.transpose()));
+  const double largest = eig.eigenvalues().maxCoeff();
+  CHECK(largest > 0) << "the Gauss-Newton matrix has no positive eigenvalue";
+  const double floor = min_relative_eigenvalue * largest;
+  const Eigen::VectorXd inverse = eig.eigenvalues().cwiseMax(floor).cwiseInverse();
+  return eig.eigenvectors() * inverse.asDiagonal() * eig.eigenvectors().transpose();
+}
+
+void GaussNewtonMinimizer::Minimize(GaussNewtonState* state) {
+  const std::vector<double*> scalars = ActiveScalars();
+  const int n = num_active_;
+  if (n == 0) return;
+  if (state->averaged > 0 && state->iteration - state->averaged != FirstAveragedStep()) {
+    state->averaged = 0;
+    state->average.clear();
+  }
+  if (state->hessian.empty()) {
+    CHECK(compute_hessian) << "GaussNewtonMinimizer needs compute_hessian";
+    const Eigen::MatrixXd h = compute_hessian();
+    CHECK(h.rows() == n && h.cols() == n) << "compute_hessian: expected " << n << " x " << n;
+    state->hessian.resize(size_t(n) * n);
+    Eigen::Map<Eigen::Matrix<double, -1, -1, Eigen::RowMajor>>(state->hessian.data(), n, n) = h;
+  }
+  CHECK_EQ(state->hessian.size(), size_t(n) * n) << "stored H does not match the active scalars";
+  const Eigen::MatrixXd h =
+      Eigen::Map<const Eigen::Matrix<double, -1, -1, Eigen::RowMajor>>(state->hessian.data(), n, n);
+  const Eigen::MatrixXd h_inverse = RegularisedInverse(h, options_.min_relative_eigenvalue);
+
+  while (state->iteration < options_.max_iterations) {
+    const int t = state->iteration;
+    if (before_evaluation) before_evaluation(t);
+    ceres::Problem::EvaluateOptions eval;
+    eval.parameter_blocks = blocks_;
+    eval.residual_blocks = residuals_;
+    eval.num_threads = 1;
+    double cost = 0;
+    std::vector<double> gradient;
+    const bool ok = problem_->Evaluate(eval, &cost, nullptr, &gradient, nullptr);
+    GaussNewtonIteration info;
+    info.iteration = t;
+    info.cost = cost;
+    bool finite = ok && std::isfinite(cost) && static_cast<int>(gradient.size()) == num_scalars_;
+    Eigen::VectorXd g(n);
+    for (int i = 0, a = 0; finite && i < num_scalars_; ++i) {
+      finite = std::isfinite(gradient[i]);
+      if (active_[i]) g[a++] = gradient[i];
+    }
+    info.skipped = !finite;
+    if (finite) {
+      info.gradient_norm = g.norm();
+      Eigen::VectorXd step = -options_.step_fraction * (h_inverse * g);
+      const double largest = step.cwiseAbs().maxCoeff();
+      if (largest > options_.max_step) {
+        step *= options_.max_step / largest;
+        info.clamped = true;
+      }
+      info.step_norm = step.cwiseAbs().maxCoeff();
+      for (int a = 0; a < n; ++a) *scalars[a] += step[a];
+    }
+    if (t >= FirstAveragedStep()) {
+      if (state->average.empty()) state->average.assign(n, 0.0);
+      CHECK_EQ(static_cast<int>(state->average.size()), n);
+      ++state->averaged;
+      for (int a = 0; a < n; ++a) {
+        state->average[a] += (*scalars[a] - state->average[a]) / state->averaged;
+      }
+    }
+    state->iteration = t + 1;
+    if (after_step && !after_step(info, *state)) return;
+  }
+  ApplyAverage(*state);
+}
+
+void GaussNewtonMinimizer::ApplyAverage(const GaussNewtonState& state) {
+  if (state.averaged <= 0) return;
+  const std::vector<double*> scalars = ActiveScalars();
+  CHECK_EQ(state.average.size(), scalars.size());
+  for (size_t a = 0; a < scalars.size(); ++a) *scalars[a] = state.average[a];
+}
+
+}  // namespace ivory
