@@ -427,8 +427,9 @@ int PlannedIterations(const std::string& optimizer, double budget, const Evaluat
                       const StudyConfig& cfg) {
   if (optimizer == "gauss_newton") {
     const double scale = double(cfg.gn_spp) / cfg.fit_spp;
+    // The held-out loss is rendered at the evaluator's spp too.
     const double per_iteration =
-        t.wall * scale + (cfg.holdout_every > 0 ? t.holdout / cfg.holdout_every : 0.0);
+        (t.wall + (cfg.holdout_every > 0 ? t.holdout / cfg.holdout_every : 0.0)) * scale;
     const double matrix = 2 * t.gradient * double(cfg.hessian_spp) / cfg.fit_spp;
     return std::max(6, static_cast<int>((0.9 * budget - matrix) / std::max(per_iteration, 1e-6)));
   }
