@@ -97,10 +97,14 @@ void GaussNewtonMinimizer::Minimize(GaussNewtonState* state) {
     if (finite) {
       info.gradient_norm = g.norm();
       Eigen::VectorXd step = -options_.step_fraction * (h_inverse * g);
-      const double largest = step.cwiseAbs().maxCoeff();
-      if (largest > options_.max_step) {
-        step *= options_.max_step / largest;
-        info.clamped = true;
+      // Component by component: a variable that starts on a transform's flat tail (a clear
+      // surface layer at u = 5) asks for a huge step in u; scaling the whole step down to it
+      // would stall every other variable.
+      for (int a = 0; a < n; ++a) {
+        if (std::abs(step[a]) > options_.max_step) {
+          step[a] = std::copysign(options_.max_step, step[a]);
+          info.clamped = true;
+        }
       }
       info.step_norm = step.cwiseAbs().maxCoeff();
       for (int a = 0; a < n; ++a) *scalars[a] += step[a];

@@ -22,8 +22,8 @@ namespace ivory {
 struct GaussNewtonOptions {
   int max_iterations = 50;
   double step_fraction = 0.5;  // η: a damped step halves the iterates' noise variance
-  // Largest change of any unconstrained variable in one step (the whole step is scaled down to
-  // it): a guard while the fixed H is far from the current point's.
+  // Largest change of any unconstrained variable in one step (larger components are clipped
+  // to it): a guard while the fixed H is far from the current point's.
   double max_step = 0.3;
   // Eigenvalues of H below this fraction of the largest are raised to it: directions the
   // photos barely see move little instead of by the noise divided by almost nothing.
@@ -44,7 +44,7 @@ struct GaussNewtonIteration {
   double cost = 0;
   double gradient_norm = 0;
   double step_norm = 0;  // max |Δu| of the step taken
-  bool clamped = false;  // the step was scaled down to max_step
+  bool clamped = false;  // a component of the step was clipped to max_step
   bool skipped = false;  // non-finite cost or gradient: no step taken
 };
 
