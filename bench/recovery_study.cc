@@ -640,7 +640,8 @@ std::string OptimiserSection(const Capture& c, const std::vector<RunResult>& run
   }
   md << "\n### Convergence\n\n![convergence](" << plot
      << ")\n\nTraining loss: Adam's and Gauss-Newton's are evaluated with fresh Monte Carlo "
-        "seeds every iteration (Gauss-Newton's at its higher spp, so less noisy), the line "
+        "seeds every iteration (Gauss-Newton's at its higher spp: less noisy, and lower, since "
+        "the loss includes the renders' own variance, which falls with spp), the line "
         "searches' with frozen seeds; the held-out loss (dashed) uses one fixed seed "
         "per session (a line-search restart draws a new one, so its held-out curve may jump at "
         "a restart). The image errors above, rendered with one fixed seed for every run, are "
