@@ -66,10 +66,9 @@ DEFINE_bool(staged, false,
 DEFINE_double(learning_rate, 0.05, "Adam step size in the unconstrained variables.");
 DEFINE_double(lr_decay, 0.99, "Adam learning-rate decay per iteration.");
 DEFINE_double(average_tail, 0.5,
-              "Adam and gauss_newton: average the iterates of this last fraction of each stage and "
-              "return the "
-              "average (Polyak averaging; the Monte Carlo gradient noise scatters single "
-              "iterates). 0: return the last iterate.");
+              "Adam and gauss_newton: average the iterates of this last fraction of each stage "
+              "and return the average (Polyak averaging; the Monte Carlo gradient noise scatters "
+              "single iterates). 0: return the last iterate.");
 DEFINE_double(gn_step, 0.5,
               "gauss_newton: fraction of the Gauss-Newton step taken per iteration (smaller: "
               "less scatter of the iterates, slower approach).");
