@@ -145,19 +145,26 @@ bool FitSession::Checkpoint(std::string* error) {
   return WriteConvergenceCsv(error);
 }
 
+std::vector<const ParameterBlock*> FitSession::FreeBlocksInOrder(
+    const std::vector<double*>& free) const {
+  std::vector<const ParameterBlock*> blocks;
+  for (const ParameterBlock& b : evaluator_->layout().blocks()) {
+    const double* p = problem_->u().data() + b.offset;
+    if (std::find(free.begin(), free.end(), p) != free.end()) blocks.push_back(&b);
+  }
+  return blocks;
+}
+
 std::vector<double> FitSession::LearningRateScales(const std::vector<double*>& free,
                                                    const FitGroups& groups) const {
   std::vector<double> scales;
-  const ParameterLayout& layout = evaluator_->layout();
-  const std::vector<bool> mask = PhotoProblem::FreeMask(layout, groups);
-  for (const ParameterBlock& b : layout.blocks()) {
-    const double* p = problem_->u().data() + b.offset;
-    if (std::find(free.begin(), free.end(), p) == free.end()) continue;
+  const std::vector<bool> mask = PhotoProblem::FreeMask(evaluator_->layout(), groups);
+  for (const ParameterBlock* b : FreeBlocksInOrder(free)) {
     double s = 1.0;
-    if (b.name.find(".dentin_weights") != std::string::npos) s = options_.lr_scale_shape;
-    if (b.name.find(".surface") != std::string::npos) s = options_.lr_scale_surface;
+    if (b->name.find(".dentin_weights") != std::string::npos) s = options_.lr_scale_shape;
+    if (b->name.find(".surface") != std::string::npos) s = options_.lr_scale_surface;
     // A zero step holds what is not fitted inside a free block (the phase functions).
-    for (int i = 0; i < b.size; ++i) scales.push_back(mask[b.offset + i] ? s : 0.0);
+    for (int i = 0; i < b->size; ++i) scales.push_back(mask[b->offset + i] ? s : 0.0);
   }
   return scales;
 }
@@ -321,17 +328,14 @@ Eigen::MatrixXd FitSession::GaussNewtonMatrix(int stage, const std::vector<int>&
 bool FitSession::RunGaussNewtonStage(int stage, bool* interrupted, std::string* error) {
   const FitStage& fs = options_.schedule[stage];
   const std::vector<double*> free = problem_->SetFitGroups(fs.groups, false);
-  // Active scalars: those of the free blocks that the groups fit (layout order, as `free`).
-  const ParameterLayout& layout = evaluator_->layout();
-  const std::vector<bool> mask = PhotoProblem::FreeMask(layout, fs.groups);
+  // Active scalars: those of the free blocks that the groups fit (in the order of `free`).
+  const std::vector<bool> mask = PhotoProblem::FreeMask(evaluator_->layout(), fs.groups);
   std::vector<bool> active;
   std::vector<int> scalars;
-  for (const ParameterBlock& b : layout.blocks()) {
-    const double* p = problem_->u().data() + b.offset;
-    if (std::find(free.begin(), free.end(), p) == free.end()) continue;
-    for (int i = 0; i < b.size; ++i) {
-      active.push_back(mask[b.offset + i]);
-      if (mask[b.offset + i]) scalars.push_back(b.offset + i);
+  for (const ParameterBlock* b : FreeBlocksInOrder(free)) {
+    for (int i = 0; i < b->size; ++i) {
+      active.push_back(mask[b->offset + i]);
+      if (mask[b->offset + i]) scalars.push_back(b->offset + i);
     }
   }
   GaussNewtonOptions gn = options_.gauss_newton;

@@ -100,6 +100,8 @@ class FitSession {
   bool WriteConvergenceCsv(std::string* error) const;
   bool LoadConvergenceCsv(std::string* error);
   double Elapsed() const;
+  // The layout blocks whose storage is in `free` (SetFitGroups' order: the layout's).
+  std::vector<const ParameterBlock*> FreeBlocksInOrder(const std::vector<double*>& free) const;
   std::vector<double> LearningRateScales(const std::vector<double*>& free,
                                          const FitGroups& groups) const;
 
