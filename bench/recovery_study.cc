@@ -53,10 +53,10 @@ DEFINE_double(ablation_seconds, 0, "Budget per ablation run (0: 120 full, 8 quic
 DEFINE_int32(photo_spp, 0, "Samples per pixel of the photos (0: 64 full, 16 quick).");
 DEFINE_int32(fit_spp, 8,
              "Samples per pixel of the solver's image and gradient passes (Adam and the line "
-             "searches; ivory_solve's default).");
+             "searches; ivory_solve's default for them).");
 DEFINE_int32(gn_spp, 32,
              "Samples per pixel of Gauss-Newton's image and gradient passes (ivory_solve's "
-             "default for --optimizer=gauss_newton).");
+             "default: gauss_newton is its default optimizer).");
 DEFINE_int32(hessian_spp, 0,
              "Gauss-Newton: spp of each of the two Jacobian renders per photo for its matrix "
              "(0: 64 full, as ivory_solve; 8 quick).");

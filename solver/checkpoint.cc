@@ -72,7 +72,7 @@ bool WriteFitScene(const std::string& dir, const Scene& scene, const ParameterLa
 
 bool WriteSolverState(const std::string& path, const SolverState& state, std::string* error) {
   if (!AllFinite(state.u) || !AllFinite(state.adam.m) || !AllFinite(state.adam.v) ||
-      !AllFinite(state.adam.average) || !AllFinite(state.gauss_newton.hessian) ||
+      !AllFinite(state.adam.average) || !AllFinite(state.gauss_newton.information) ||
       !AllFinite(state.gauss_newton.average)) {
     *error = "refusing to write a non-finite solver state to " + path;
     return false;
@@ -91,7 +91,7 @@ bool WriteSolverState(const std::string& path, const SolverState& state, std::st
                {"averaged", state.adam.averaged},
                {"average", state.adam.average}};
   j["gauss_newton"] = {{"iteration", state.gauss_newton.iteration},
-                       {"hessian", state.gauss_newton.hessian},
+                       {"information", state.gauss_newton.information},
                        {"averaged", state.gauss_newton.averaged},
                        {"average", state.gauss_newton.average}};
   return WriteFileAtomic(path, j.dump(1) + "\n", error);
@@ -123,7 +123,9 @@ bool ReadSolverState(const std::string& path, SolverState* state, std::string* e
     if (j.contains("gauss_newton")) {
       const nlohmann::json& gn = j.at("gauss_newton");
       s.gauss_newton.iteration = gn.at("iteration").get<int>();
-      s.gauss_newton.hessian = gn.at("hessian").get<std::vector<double>>();
+      // States written before the matrix was kept in physical values stored it in u, as
+      // "hessian": such a state estimates it again.
+      s.gauss_newton.information = gn.value("information", std::vector<double>());
       s.gauss_newton.averaged = gn.at("averaged").get<int>();
       s.gauss_newton.average = gn.at("average").get<std::vector<double>>();
     }

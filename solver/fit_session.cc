@@ -302,13 +302,9 @@ Eigen::MatrixXd FitSession::GaussNewtonMatrix(int stage, const std::vector<int>&
   render.spp = options_.hessian_spp;
   const InformationEstimate estimate = EstimateInformation(
       evaluator_->tracer(), training_, scalars, render, base_seed_ + 7001u * (stage + 1));
-  // ρ_i = (1/M) Σ (C − Cref)², so ∇² ½ Σ ρ_i ≈ (1/M) Σ JᵀJ; and ∂x/∂u per scalar.
-  const std::vector<double> u = evaluator_->Unconstrained();
-  const std::vector<double> dx_du =
-      ChainToUnconstrained(std::vector<double>(u.size(), 1.0), u, evaluator_->layout());
+  // ρ_i = (1/M) Σ (C − Cref)², so ∇² ½ Σ ρ_i ≈ (1/M) Σ JᵀJ in the physical values; the
+  // minimiser applies dx/du at each step (its chain hook, below).
   const int n = static_cast<int>(scalars.size());
-  Eigen::VectorXd d(n);
-  for (int a = 0; a < n; ++a) d[a] = dx_du[scalars[a]];
   Eigen::MatrixXd h = estimate.information;
   std::ostringstream z;
   z.precision(3);
@@ -317,7 +313,7 @@ Eigen::MatrixXd FitSession::GaussNewtonMatrix(int stage, const std::vector<int>&
     z << " " << (sd > 0 ? h(a, a) / sd : 0.0);
     h(a, a) += options_.hessian_ridge_sds * sd;
   }
-  h = d.asDiagonal() * h * d.asDiagonal() / evaluator_->normaliser();
+  h /= evaluator_->normaliser();
   LOG(INFO) << "Gauss-Newton matrix of " << n << " scalars from " << training_.size()
             << " photos x 2 Jacobians at " << render.spp << " spp in "
             << std::chrono::duration<double>(std::chrono::steady_clock::now() - start).count()
@@ -341,9 +337,17 @@ bool FitSession::RunGaussNewtonStage(int stage, bool* interrupted, std::string* 
   GaussNewtonOptions gn = options_.gauss_newton;
   gn.max_iterations = fs.iterations;
   GaussNewtonMinimizer minimizer(problem_->problem(), free, problem_->residuals(), active, gn);
-  minimizer.compute_hessian = [&] {
+  minimizer.compute_information = [&] {
     evaluator_->SetUnconstrained(problem_->u().data());
     return GaussNewtonMatrix(stage, scalars);
+  };
+  minimizer.chain = [&] {
+    const std::vector<double>& u = problem_->u();
+    const std::vector<double> dx_du =
+        ChainToUnconstrained(std::vector<double>(u.size(), 1.0), u, evaluator_->layout());
+    Eigen::VectorXd d(scalars.size());
+    for (size_t a = 0; a < scalars.size(); ++a) d[a] = dx_du[scalars[a]];
+    return d;
   };
   ProgressBar bar("stage " + std::to_string(stage + 1) + " gauss_newton", fs.iterations);
   const int first = state_.stage_iteration;

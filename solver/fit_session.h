@@ -24,7 +24,7 @@ struct FitStage {
 };
 
 struct FitOptions {
-  std::string optimizer = "adam";  // adam, gauss_newton, lbfgs, ncg, bfgs
+  std::string optimizer = "gauss_newton";  // gauss_newton, adam, lbfgs, ncg, bfgs
   std::vector<FitStage> schedule;
   AdamOptions adam;                 // max_iterations is taken from each stage
   GaussNewtonOptions gauss_newton;  // likewise
@@ -92,7 +92,8 @@ class FitSession {
                          ProgressBar* bar, bool* write_failed, bool* interrupted,
                          std::string* error);
   bool RunGaussNewtonStage(int stage, bool* interrupted, std::string* error);
-  // H of the cost ½ Σ ρ_i over the active scalars (layout indices), in unconstrained variables.
+  // The Gauss–Newton matrix of the cost ½ Σ ρ_i over the active scalars (layout indices), in
+  // physical values (the minimiser applies dx/du).
   Eigen::MatrixXd GaussNewtonMatrix(int stage, const std::vector<int>& scalars) const;
   bool RunLineSearchStage(int stage, bool* interrupted, std::string* error);
   void AppendRow(int stage, double train_loss, double holdout_loss, const std::vector<double>& u);

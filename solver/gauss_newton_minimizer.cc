@@ -44,6 +44,17 @@ int GaussNewtonMinimizer::FirstAveragedStep() const {
   return FirstAveragedIteration(options_.average_tail, options_.max_iterations);
 }
 
+Eigen::MatrixXd GaussNewtonMinimizer::HessianInU(const GaussNewtonState& state) const {
+  const int n = num_active_;
+  CHECK_EQ(state.information.size(), size_t(n) * n);
+  const Eigen::MatrixXd a = Eigen::Map<const Eigen::Matrix<double, -1, -1, Eigen::RowMajor>>(
+      state.information.data(), n, n);
+  if (!chain) return a;
+  const Eigen::VectorXd d = chain();
+  CHECK_EQ(d.size(), n) << "chain: one dx/du per active scalar";
+  return d.asDiagonal() * a * d.asDiagonal();
+}
+
 Eigen::MatrixXd GaussNewtonMinimizer::RegularisedInverse(const Eigen::MatrixXd& h,
                                                          double min_relative_eigenvalue) {
   const Eigen::SelfAdjointEigenSolver<Eigen::MatrixXd> eig(0.5 * (h + h.transpose()));
@@ -62,17 +73,15 @@ void GaussNewtonMinimizer::Minimize(GaussNewtonState* state) {
     state->averaged = 0;
     state->average.clear();
   }
-  if (state->hessian.empty()) {
-    CHECK(compute_hessian) << "GaussNewtonMinimizer needs compute_hessian";
-    const Eigen::MatrixXd h = compute_hessian();
-    CHECK(h.rows() == n && h.cols() == n) << "compute_hessian: expected " << n << " x " << n;
-    state->hessian.resize(size_t(n) * n);
-    Eigen::Map<Eigen::Matrix<double, -1, -1, Eigen::RowMajor>>(state->hessian.data(), n, n) = h;
+  if (state->information.empty()) {
+    CHECK(compute_information) << "GaussNewtonMinimizer needs compute_information";
+    const Eigen::MatrixXd a = compute_information();
+    CHECK(a.rows() == n && a.cols() == n) << "compute_information: expected " << n << " x " << n;
+    state->information.resize(size_t(n) * n);
+    Eigen::Map<Eigen::Matrix<double, -1, -1, Eigen::RowMajor>>(state->information.data(), n, n) = a;
   }
-  CHECK_EQ(state->hessian.size(), size_t(n) * n) << "stored H does not match the active scalars";
-  const Eigen::MatrixXd h =
-      Eigen::Map<const Eigen::Matrix<double, -1, -1, Eigen::RowMajor>>(state->hessian.data(), n, n);
-  const Eigen::MatrixXd h_inverse = RegularisedInverse(h, options_.min_relative_eigenvalue);
+  CHECK_EQ(state->information.size(), size_t(n) * n)
+      << "stored A does not match the active scalars";
 
   while (state->iteration < options_.max_iterations) {
     const int t = state->iteration;
@@ -96,6 +105,8 @@ void GaussNewtonMinimizer::Minimize(GaussNewtonState* state) {
     info.skipped = !finite;
     if (finite) {
       info.gradient_norm = g.norm();
+      const Eigen::MatrixXd h_inverse =
+          RegularisedInverse(HessianInU(*state), options_.min_relative_eigenvalue);
       Eigen::VectorXd step = -options_.step_fraction * (h_inverse * g);
       // Component by component: a variable that starts on a transform's flat tail (a clear
       // surface layer at u = 5) asks for a huge step in u; scaling the whole step down to it

@@ -1,7 +1,16 @@
-// Stochastic Gauss–Newton on a ceres::Problem: u ← u − η H⁻¹ g, with g the Monte Carlo
+// Stochastic Gauss–Newton on a ceres::Problem: u ← u − η H(u)⁻¹ g, with g the Monte Carlo
 // gradient of the Problem's cost (fresh seeds each step, through Problem::Evaluate as for Adam)
-// and H the Gauss–Newton matrix of the cost, estimated once per stage by the caller (for the
-// photo loss: cross products of two independent Jacobian renders, solver/information_matrix.h).
+// and H(u) = D(u) A D(u) the Gauss–Newton matrix of the cost. A is the matrix in the physical
+// variables x(u), estimated once per stage by the caller (for the photo loss: cross products of
+// two independent Jacobian renders, solver/information_matrix.h); D = dx/du is the transforms'
+// derivative at the current point, applied afresh every step.
+//
+// Why D every step: the transforms are the strongest nonlinearity the optimiser sees and they
+// are known exactly. A surface layer that starts clear sits on the sigmoid's flat tail (u = 5,
+// dx/du = 0.007); by u = 3 its dx/du is 7 times larger and its entry of H 45 times. An H frozen
+// in u at the start keeps asking for the steps of the flat tail, which the clip then cuts, and
+// mis-scales everything coupled to that variable (measured: the study's training loss rose after
+// the third step); A in x changes far less along the way.
 //
 // Why: Adam scales each step by the gradient's RMS, which Monte Carlo noise dominates near the
 // optimum; a parameter the photos pin weakly then wanders as far as one they pin hard. H puts
@@ -23,8 +32,10 @@ struct GaussNewtonOptions {
   int max_iterations = 50;
   double step_fraction = 0.5;  // η: a damped step halves the iterates' noise variance
   // Largest change of any unconstrained variable in one step (larger components are clipped
-  // to it): a guard while the fixed H is far from the current point's.
-  double max_step = 0.3;
+  // to it): a guard while A, fixed since the stage began, is far from the current point's.
+  // Measured on the study's capture: 0.3 held the surface layer on its flat tail for 7 steps
+  // (every step clipped); 1 reaches the plateau of the loss in 3.
+  double max_step = 1.0;
   // Eigenvalues of H below this fraction of the largest are raised to it: directions the
   // photos barely see move little instead of by the noise divided by almost nothing.
   double min_relative_eigenvalue = 1e-4;
@@ -34,7 +45,9 @@ struct GaussNewtonOptions {
 // Everything that determines the rest of a run: resuming from it continues bit for bit.
 struct GaussNewtonState {
   int iteration = 0;
-  std::vector<double> hessian;  // n × n row-major over the active scalars; empty: not yet
+  // A: n × n row-major over the active scalars, in the variables `chain` maps to (in u when
+  // there is no chain); empty: not yet estimated.
+  std::vector<double> information;
   int averaged = 0;
   std::vector<double> average;  // running mean of the active scalars' iterates
 };
@@ -56,9 +69,11 @@ class GaussNewtonMinimizer {
                        std::vector<ceres::ResidualBlockId> residuals, std::vector<bool> active,
                        const GaussNewtonOptions& options);
 
-  // Called once when the state has no H: the Gauss–Newton matrix of the cost (½ Σ r²) over the
-  // active scalars at the current values, n_active × n_active.
-  std::function<Eigen::MatrixXd()> compute_hessian;
+  // Called once when the state has no A: the Gauss–Newton matrix of the cost (½ Σ r²) over the
+  // active scalars at the current values, n_active × n_active, with respect to x(u).
+  std::function<Eigen::MatrixXd()> compute_information;
+  // D = dx/du of the active scalars at the current point (n_active); unset: x = u, D = 1.
+  std::function<Eigen::VectorXd()> chain;
   std::function<void(int iteration)> before_evaluation;
   std::function<bool(const GaussNewtonIteration&, const GaussNewtonState&)> after_step;
 
@@ -68,6 +83,8 @@ class GaussNewtonMinimizer {
   void ApplyAverage(const GaussNewtonState& state);  // as AdamMinimizer::ApplyAverage
   int num_active() const { return num_active_; }
 
+  // The Gauss–Newton matrix in u at the current point: D A D.
+  Eigen::MatrixXd HessianInU(const GaussNewtonState& state) const;
   // The regularised inverse used for the steps (eigenvalues floored as the options say).
   static Eigen::MatrixXd RegularisedInverse(const Eigen::MatrixXd& h,
                                             double min_relative_eigenvalue);

@@ -269,7 +269,7 @@ TEST(GaussNewtonMinimizerTest, ConvergesOnACoupledAnalyticFunction) {
   int hessians = 0;
   // H of the quadratic part at the minimum (the coupling term vanishes there): the fixed H is
   // not the Hessian along the way, so this also tests that a mismatched H still converges.
-  gn.compute_hessian = [&] {
+  gn.compute_information = [&] {
     ++hessians;
     return Eigen::Vector4d(1.5, 2.5, 1.5, 5.0).asDiagonal().toDenseMatrix();
   };
@@ -300,7 +300,7 @@ TEST(GaussNewtonMinimizerTest, TailAverageHasTheVarianceOfTheNoiseOverTheTailLen
   for (int run = 0; run < kRuns; ++run) {
     NoisyQuadratic q;
     GaussNewtonMinimizer gn(&q.problem, {q.x.data()}, q.residuals, {true, true, true}, options);
-    gn.compute_hessian = [&] { return q.Hessian(); };
+    gn.compute_information = [&] { return q.Hessian(); };
     gn.before_evaluation = [&](int t) {
       for (int i = 0; i < 3; ++i) q.e[i] = sigma * Normal(run, t, i);
     };
@@ -331,7 +331,7 @@ TEST(GaussNewtonMinimizerTest, ResumingFromAStateContinuesBitForBit) {
   options.step_fraction = 0.3;
   auto run = [&](NoisyQuadratic* q, GaussNewtonState* state, int stop_after, int* hessians) {
     GaussNewtonMinimizer gn(&q->problem, {q->x.data()}, q->residuals, {true, true, true}, options);
-    gn.compute_hessian = [&] {
+    gn.compute_information = [&] {
       ++*hessians;
       return q->Hessian();
     };
@@ -369,19 +369,21 @@ TEST(GaussNewtonMinimizerTest, HoldsInactiveScalarsAndSkipsNonFiniteSteps) {
   options.max_iterations = 30;
   GaussNewtonMinimizer gn(&q.problem, {q.x.data()}, q.residuals, {true, false, true}, options);
   EXPECT_EQ(gn.num_active(), 2);
-  gn.compute_hessian = [&] { return Eigen::Vector2d(q.w[0], q.w[2]).asDiagonal().toDenseMatrix(); };
+  gn.compute_information = [&] {
+    return Eigen::Vector2d(q.w[0], q.w[2]).asDiagonal().toDenseMatrix();
+  };
   GaussNewtonState state;
   gn.Minimize(&state);
   EXPECT_EQ(q.x[1], 0.0);
   EXPECT_NEAR(q.x[0], q.a[0], 1e-3);
   EXPECT_NEAR(q.x[2], q.a[2], 1e-3);
-  EXPECT_EQ(state.hessian.size(), 4u);
+  EXPECT_EQ(state.information.size(), 4u);
 
   NoisyQuadratic n;
   n.x[0] = std::nan("");
   const std::vector<double> before = n.x;
   GaussNewtonMinimizer nan_gn(&n.problem, {n.x.data()}, n.residuals, {true, true, true}, options);
-  nan_gn.compute_hessian = [&] { return n.Hessian(); };
+  nan_gn.compute_information = [&] { return n.Hessian(); };
   int skipped = 0;
   nan_gn.after_step = [&](const GaussNewtonIteration& it, const GaussNewtonState&) {
     skipped += it.skipped;
@@ -392,6 +394,47 @@ TEST(GaussNewtonMinimizerTest, HoldsInactiveScalarsAndSkipsNonFiniteSteps) {
   EXPECT_EQ(skipped, 10);
   EXPECT_EQ(n.x[1], before[1]);
   EXPECT_EQ(n.x[2], before[2]);
+}
+
+// r = sqrt(w) (e^u − x*): linear in the physical x = e^u, so A = w exactly at every point,
+// while the Hessian in u, w e^{2u}, changes by 10⁴ between the start and the minimum.
+struct ExpResidual {
+  double sqrt_w, target;
+  template <typename T>
+  bool operator()(const T* u, T* r) const {
+    r[0] = sqrt_w * (exp(u[0]) - target);
+    return true;
+  }
+};
+
+TEST(GaussNewtonMinimizerTest, ChainAppliesTheTransformsDerivativeAtEveryStep) {
+  auto run = [](bool with_chain) {
+    const double w = 2.0, target = 3.0;
+    double u = std::log(0.01 * target);  // starts where dx/du is a hundredth of the minimum's
+    ceres::Problem problem;
+    const ceres::ResidualBlockId r = problem.AddResidualBlock(
+        new ceres::AutoDiffCostFunction<ExpResidual, 1, 1>(new ExpResidual{std::sqrt(w), target}),
+        nullptr, &u);
+    GaussNewtonOptions options;
+    options.max_iterations = 60;
+    options.average_tail = 0;
+    GaussNewtonMinimizer gn(&problem, {&u}, {r}, {true}, options);
+    if (with_chain) {
+      gn.compute_information = [&] { return Eigen::MatrixXd::Constant(1, 1, w); };
+      gn.chain = [&] { return Eigen::VectorXd::Constant(1, std::exp(u)); };
+    } else {  // the same matrix frozen in u at the start (what a fixed H in u would be)
+      const double d0 = std::exp(u);
+      gn.compute_information = [=] { return Eigen::MatrixXd::Constant(1, 1, w * d0 * d0); };
+    }
+    GaussNewtonState state;
+    gn.Minimize(&state);
+    return std::abs(u - std::log(target));
+  };
+  // ln 100 = 4.6 in clipped steps of 0.3, then η = 0.5 halves the error each step.
+  EXPECT_LT(run(true), 1e-9);
+  // Frozen at the start, H is 10⁴ too small at the minimum: every step there is 50 times the
+  // error, clipped to ±0.3, so the iterate bounces instead of converging.
+  EXPECT_GT(run(false), 0.05);
 }
 
 TEST(GaussNewtonMinimizerTest, RegularisedInverseFloorsSmallAndNegativeEigenvalues) {

@@ -26,10 +26,10 @@
 
 DEFINE_string(scene, "", "Capture to fit (ivory.scene/1 with photos), e.g. capture/scene.json.");
 DEFINE_string(out, "", "Output folder: fit.json, convergence.csv/.png, compare/*.png.");
-DEFINE_string(optimizer, "adam",
-              "adam (ours, stochastic), gauss_newton (ours: stochastic gradients preconditioned "
-              "by the photos' Gauss-Newton matrix, estimated once per stage) or a Ceres line "
-              "search: lbfgs, ncg, bfgs.");
+DEFINE_string(optimizer, "gauss_newton",
+              "gauss_newton (ours: stochastic gradients preconditioned by the photos' "
+              "Gauss-Newton matrix, estimated once per stage), adam (ours, stochastic) or a "
+              "Ceres line search: lbfgs, ncg, bfgs.");
 DEFINE_int32(iterations, 60, "Iterations in all (split over the stages with --staged).");
 DEFINE_int32(spp, 0,
              "Samples per pixel of the image pass (0: 32 for gauss_newton, whose steps are "
@@ -72,6 +72,9 @@ DEFINE_double(average_tail, 0.5,
 DEFINE_double(gn_step, 0.5,
               "gauss_newton: fraction of the Gauss-Newton step taken per iteration (smaller: "
               "less scatter of the iterates, slower approach).");
+DEFINE_double(gn_max_step, 1.0,
+              "gauss_newton: largest change of any unconstrained variable in one step (larger "
+              "components are clipped to it).");
 DEFINE_int32(hessian_spp, 64,
              "gauss_newton: samples per pixel of each of the two Jacobian renders per training "
              "photo that estimate the Gauss-Newton matrix at the start of each stage.");
@@ -218,12 +221,13 @@ int Main() {
   if (FLAGS_iterations < 0 || FLAGS_spp < 0 || FLAGS_gradient_spp < 0 || FLAGS_downsample < 1 ||
       FLAGS_checkpoint_every < 1 || FLAGS_minibatch < 0 || FLAGS_learning_rate <= 0 ||
       FLAGS_lr_decay <= 0 || FLAGS_lr_decay > 1 || FLAGS_average_tail < 0 ||
-      FLAGS_average_tail > 1 || FLAGS_gn_step <= 0 || FLAGS_gn_step > 1 || FLAGS_hessian_spp < 1) {
+      FLAGS_average_tail > 1 || FLAGS_gn_step <= 0 || FLAGS_gn_step > 1 || FLAGS_gn_max_step <= 0 ||
+      FLAGS_hessian_spp < 1) {
     return Fail(kExitBadInput,
                 "out of range: need --iterations >= 0, --spp >= 0, --gradient_spp >= 0, "
                 "--downsample >= 1, --checkpoint_every >= 1, --minibatch >= 0, "
                 "--learning_rate > 0, 0 < --lr_decay <= 1, 0 <= --average_tail <= 1, "
-                "0 < --gn_step <= 1, --hessian_spp >= 1");
+                "0 < --gn_step <= 1, --gn_max_step > 0, --hessian_spp >= 1");
   }
   std::string error;
   FitGroups groups;
@@ -287,6 +291,7 @@ int Main() {
   fopts.adam.average_tail = FLAGS_average_tail;
   fopts.adam.minibatch = FLAGS_minibatch;
   fopts.gauss_newton.step_fraction = FLAGS_gn_step;
+  fopts.gauss_newton.max_step = FLAGS_gn_max_step;
   fopts.gauss_newton.average_tail = FLAGS_average_tail;
   fopts.hessian_spp = FLAGS_hessian_spp;
   fopts.checkpoint_every = FLAGS_checkpoint_every;

@@ -73,6 +73,7 @@ TEST_F(SolveCliTest, BadInputExitsTwoWithAMessage) {
       {Common() + out + " --fit=enamel,teeth", "teeth"},
       {Common() + out + " --downsample=0", "--downsample"},
       {Common() + out + " --optimizer=gauss_newton --gn_step=0", "--gn_step"},
+      {Common() + out + " --gn_max_step=-1", "--gn_max_step"},
       {Common() + " --dump_gradient=" + dir_->path() + "/g.json", "--iterations=0"},
   };
   for (const Case& c : cases) {
@@ -169,7 +170,7 @@ TEST_F(SolveCliTest, GaussNewtonResumeContinuesBitForBit) {
   EXPECT_EQ(StateU(a), StateU(b));
   std::ifstream in(b + "/solver_state.json");
   const nlohmann::json state = nlohmann::json::parse(in);
-  EXPECT_EQ(state.at("gauss_newton").at("hessian").size(), 36u);  // 6 enamel scalars
+  EXPECT_EQ(state.at("gauss_newton").at("information").size(), 36u);  // 6 enamel scalars
 }
 
 TEST_F(SolveCliTest, SigtermLeavesAValidFit) {
