@@ -1,9 +1,13 @@
 // recovery_study: the recovery study of issue 6. Renders synthetic captures with known truth,
-// fits them with Adam, L-BFGS and NCG at equal wall-clock budgets, and writes OUT/RESULTS.md
-// (every figure from runs this program made, with the command line that made it), the
-// convergence plot OUT/convergence_adam_lbfgs_ncg.png and each run's solver outputs.
+// fits them with Adam, Gauss-Newton, L-BFGS and NCG at equal wall-clock budgets, and writes
+// OUT/RESULTS.md (every figure from runs this program made, with the command line that made
+// it), the convergence plots OUT/convergence_{literature,grid,jaw}.png and each run's solver
+// outputs.
 //
 //   recovery_study --out=DIR [--quick] [--budget_seconds=S] [--threads=N]
+//   recovery_study --evaluate=RUN_DIR,... --capture=DIR --out=DIR [--eval_spp=N]
+//     the image errors of finished runs (their fit.json) against a capture the study wrote,
+//     at more spp than the study's own table (its noise floor falls as 1/sqrt(spp)).
 //
 // (a) one incisor: 3 cameras x 14 lights; lights 9..13 and the whole "right" camera are held
 //     out; (b) the 14-tooth jaw (full mode only). Starts: the literature values and (full mode)
@@ -70,6 +74,13 @@ DEFINE_int32(holdout_every, 0, "Held-out loss every N iterations (0: 5 full, 1 q
 DEFINE_bool(jaw, true, "Full mode: also run (b), the 14-tooth jaw.");
 DEFINE_bool(grid_start, true, "Full mode: also start from --init=grid.");
 DEFINE_uint64(seed, 1, "Seed of the truth perturbation and the photos.");
+DEFINE_string(evaluate, "",
+              "Comma-separated run folders (each with a fit.json): skip the study and write "
+              "OUT/EVALUATION.md, their image errors against --capture at --eval_spp.");
+DEFINE_string(capture, "",
+              "--evaluate: a capture the study wrote (OUT/single/capture: scene.json, "
+              "truth.json, photos/, masks/).");
+DEFINE_int32(fitted_lights, 9, "--evaluate: lights 0..N-1 were fitted (the study's split).");
 
 namespace ivory {
 namespace {
@@ -142,6 +153,22 @@ struct Capture {
   std::string description;
 };
 
+// The study's split: the "right" camera and the lights from `fitted_lights` on are held out.
+void SplitPhotos(int fitted_lights, Capture* c) {
+  for (size_t i = 0; i < c->scene.images.size(); ++i) {
+    const Photo& p = c->scene.images[i];
+    if (p.camera == "right") {
+      c->held_camera.push_back(i);
+    } else if (p.light_index >= fitted_lights) {
+      c->held_lights.push_back(i);
+    } else {
+      c->training.push_back(i);
+    }
+  }
+  c->holdout = c->held_lights;
+  c->holdout.insert(c->holdout.end(), c->held_camera.begin(), c->held_camera.end());
+}
+
 // Photos at `photo_spp` (0: cfg.photo_spp); an analysis that does not read the photos' pixels
 // (the standard errors) can take 1.
 bool MakeCapture(const std::string& name, const SyntheticCaptureOptions& o, int fitted_lights,
@@ -175,19 +202,7 @@ bool MakeCapture(const std::string& name, const SyntheticCaptureOptions& o, int 
     return false;
   }
   c->truth_physical = PackParameters(c->truth, layout);
-  for (size_t i = 0; i < c->scene.images.size(); ++i) {
-    const Photo& p = c->scene.images[i];
-    const int li = p.light_index;
-    if (p.camera == "right") {
-      c->held_camera.push_back(i);
-    } else if (li >= fitted_lights) {
-      c->held_lights.push_back(i);
-    } else {
-      c->training.push_back(i);
-    }
-  }
-  c->holdout = c->held_lights;
-  c->holdout.insert(c->holdout.end(), c->held_camera.begin(), c->held_camera.end());
+  SplitPhotos(fitted_lights, c);
   std::ostringstream d;
   d << o.teeth << " tooth/teeth, " << o.cameras << " camera(s) x " << o.lights << " lights"
     << (o.full_sphere_lights ? " on the whole sphere (transillumination)"
@@ -547,6 +562,25 @@ double Lookup(const std::map<std::string, double>& m, const std::string& k) {
   return it == m.end() ? kNaN : it->second;
 }
 
+// The image-error table, one row per (label, errors).
+std::string ImageErrorTable(const std::vector<std::pair<std::string, ImageErrors>>& rows) {
+  std::ostringstream md;
+  md << "| run | fitted RMSE | fitted rel. | held-out lights rel. | held-out camera rel. | "
+        "all held-out RMSE | all held-out rel. | held-out / fitted | fitted rel., vs truth "
+        "render | held-out rel., vs truth render | held-out / fitted, vs truth render |\n"
+     << "|---|---|---|---|---|---|---|---|---|---|---|\n";
+  for (const auto& [label, e] : rows) {
+    md << "| " << label << " | " << Fmt("%.5f", e.fitted.Rmse()) << " | "
+       << Fmt("%.4f", e.fitted.Relative()) << " | " << Fmt("%.4f", e.held_lights.Relative())
+       << " | " << Fmt("%.4f", e.held_camera.Relative()) << " | " << Fmt("%.5f", e.held.Rmse())
+       << " | " << Fmt("%.4f", e.held.Relative()) << " | "
+       << Fmt("%.3f", e.held.Relative() / e.fitted.Relative()) << " | "
+       << FormatModelError(e.fitted) << " | " << FormatModelError(e.held) << " | "
+       << FormatModelRatio(e) << " |\n";
+  }
+  return md.str();
+}
+
 // The markdown of one start of one capture: parameter, image and timing tables.
 std::string OptimiserSection(const Capture& c, const std::vector<RunResult>& runs,
                              const EvaluationTiming& timing, const ImageErrors& truth_images,
@@ -569,6 +603,8 @@ std::string OptimiserSection(const Capture& c, const std::vector<RunResult>& run
     for (const RunResult& r : runs) md << " " << Fmt("%.4f", Lookup(r.final_error, g)) << " |";
     md << "\n";
   }
+  std::vector<std::pair<std::string, ImageErrors>> rows = {{"truth", truth_images}};
+  for (const RunResult& r : runs) rows.push_back({r.label, r.images});
   md << "| dentin surface distance, mm (corresponding vertices) | "
      << Fmt("%.4f", runs[0].dentin_distance_initial) << " |";
   for (const RunResult& r : runs) md << " " << Fmt("%.4f", r.dentin_distance_final) << " |";
@@ -583,21 +619,7 @@ std::string OptimiserSection(const Capture& c, const std::vector<RunResult>& run
         "0 for the truth (a negative estimate, i.e. agreement within the noise, shows as 0); "
         "'floor' is the error at which that estimate is two of its standard errors, below "
         "which it does not resolve an error from the noise.\n\n"
-     << "| run | fitted RMSE | fitted rel. | held-out lights rel. | held-out camera rel. | "
-        "all held-out RMSE | all held-out rel. | held-out / fitted | fitted rel., vs truth "
-        "render | held-out rel., vs truth render | held-out / fitted, vs truth render |\n"
-     << "|---|---|---|---|---|---|---|---|---|---|---|\n";
-  auto image_row = [&](const std::string& label, const ImageErrors& e) {
-    md << "| " << label << " | " << Fmt("%.5f", e.fitted.Rmse()) << " | "
-       << Fmt("%.4f", e.fitted.Relative()) << " | " << Fmt("%.4f", e.held_lights.Relative())
-       << " | " << Fmt("%.4f", e.held_camera.Relative()) << " | " << Fmt("%.5f", e.held.Rmse())
-       << " | " << Fmt("%.4f", e.held.Relative()) << " | "
-       << Fmt("%.3f", e.held.Relative() / e.fitted.Relative()) << " | "
-       << FormatModelError(e.fitted) << " | " << FormatModelError(e.held) << " | "
-       << FormatModelRatio(e) << " |\n";
-  };
-  image_row("truth", truth_images);
-  for (const RunResult& r : runs) image_row(r.label, r.images);
+     << ImageErrorTable(rows);
   md << "\n### Time per iteration and where it goes\n\n"
      << "Measured at the start point (median of 3 repetitions): one evaluation of all "
      << c.training.size() << " training photos = image pass " << Fmt("%.3f", timing.image)
@@ -875,6 +897,74 @@ int Fail(const std::string& message) {
   return 1;
 }
 
+// --evaluate: the image errors of finished runs against a capture the study wrote.
+int EvaluateRuns(const std::string& command, const StudyConfig& cfg, const std::string& out) {
+  const auto start = std::chrono::steady_clock::now();
+  if (FLAGS_capture.empty()) return Fail("--evaluate needs --capture=DIR");
+  std::string error;
+  Capture c;
+  c.name = c.dir = FLAGS_capture;
+  if (!LoadScene(FLAGS_capture + "/scene.json", SceneLoadOptions(), &c.scene, &error)) {
+    return Fail(error);
+  }
+  SceneLoadOptions values_only;
+  values_only.load_meshes = false;
+  values_only.load_photos = false;
+  const ParameterLayout layout = LayoutOf(c.scene);
+  auto values_of = [&](const std::string& path, std::vector<double>* physical) {
+    Scene s;
+    if (!LoadScene(path, values_only, &s, &error)) return false;
+    if (LayoutOf(s).size() != layout.size()) {
+      error = path + ": its parameters do not match " + FLAGS_capture + "/scene.json";
+      return false;
+    }
+    *physical = PackParameters(s, layout);
+    return true;
+  };
+  if (!values_of(FLAGS_capture + "/truth.json", &c.truth_physical)) return Fail(error);
+  SplitPhotos(FLAGS_fitted_lights, &c);
+  if (c.training.empty() || c.holdout.empty()) {
+    return Fail(FLAGS_capture + ": --fitted_lights=" + std::to_string(FLAGS_fitted_lights) +
+                " leaves no fitted or no held-out photo");
+  }
+  std::vector<std::string> runs;
+  std::stringstream list(FLAGS_evaluate);
+  for (std::string item; std::getline(list, item, ',');) {
+    if (!item.empty()) runs.push_back(item);
+  }
+  std::vector<std::vector<double>> values(runs.size());
+  for (size_t i = 0; i < runs.size(); ++i) {  // every fit read before any render
+    if (!values_of(runs[i] + "/fit.json", &values[i])) return Fail(error);
+  }
+  std::vector<std::pair<std::string, ImageErrors>> rows;
+  rows.push_back({"truth", EvaluateImages(c, c.truth_physical, cfg, &c.truth_renders)});
+  for (size_t i = 0; i < runs.size(); ++i) {
+    rows.push_back({runs[i], EvaluateImages(c, values[i], cfg)});
+    LOG(INFO) << runs[i] << ": held-out / fitted, vs truth render "
+              << FormatModelRatio(rows.back().second);
+  }
+  std::ostringstream md;
+  md << "# Image errors of finished runs\n\nWritten by `recovery_study` on " << Now() << ":\n\n    "
+     << command << "\n\nCapture `" << FLAGS_capture << "`: " << c.training.size()
+     << " fitted photos (lights 0.." << FLAGS_fitted_lights - 1
+     << ", cameras other than \"right\"), " << c.held_lights.size()
+     << " held-out photos of further lights, " << c.held_camera.size()
+     << " of the \"right\" camera; renders at " << cfg.eval_spp << " spp (two of "
+     << std::max(1, cfg.eval_spp / 2)
+     << " spp per run with the study's two seeds), full resolution, valid pixels. Columns as in "
+        "RESULTS.md's image-error tables: the last three take the photos' and the renders' "
+        "noise out (the error the parameters cause; 'floor': two standard errors of that "
+        "estimate).\n\n"
+     << ImageErrorTable(rows) << "\nWall time: "
+     << Fmt("%.1f", std::chrono::duration<double>(std::chrono::steady_clock::now() - start).count())
+     << " s.\n";
+  if (!MakeDirectories(out, &error) || !WriteFileAtomic(out + "/EVALUATION.md", md.str(), &error)) {
+    return Fail(error);
+  }
+  std::printf("%s", md.str().c_str());
+  return 0;
+}
+
 int Main(const std::string& command) {
   if (FLAGS_out.empty()) {
     std::fprintf(stderr, "recovery_study: --out is required\n");
@@ -898,6 +988,7 @@ int Main(const std::string& command) {
   cfg.threads = FLAGS_threads;
   if (cfg.fit_spp < 1 || cfg.gn_spp < 1) return Fail("--fit_spp and --gn_spp must be >= 1");
   const std::string out = FLAGS_out;
+  if (!FLAGS_evaluate.empty()) return EvaluateRuns(command, cfg, out);
   std::string error;
   if (!MakeDirectories(out, &error)) return Fail(error);
   const std::string date = Now();
@@ -1150,7 +1241,9 @@ int main(int argc, char** argv) {
   for (int i = 1; i < argc; ++i) command += std::string(" ") + argv[i];
   gflags::SetUsageMessage(
       "recovery_study --out=DIR [--quick] [--budget_seconds=S]: the recovery study of issue 6; "
-      "writes DIR/RESULTS.md, DIR/convergence_adam_lbfgs_ncg.png and the runs' solver outputs.");
+      "writes DIR/RESULTS.md, DIR/convergence_{literature,grid,jaw}.png and the runs' solver "
+      "outputs.\n  recovery_study --evaluate=RUN_DIR,... --capture=DIR --out=DIR "
+      "[--eval_spp=N]: image errors of finished runs (their fit.json) against that capture.");
   gflags::ParseCommandLineFlags(&argc, &argv, true);
   FLAGS_logtostderr = true;
   google::InitGoogleLogging(argv[0]);

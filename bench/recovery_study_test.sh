@@ -25,4 +25,12 @@ done
 grep -qE "^\| enamel\.sigma_t \| [0-9.]+ \| [0-9.]+ \|" "$r"
 # The standard-error table has a row per free scalar, with a number or "not identified".
 grep -qE "^\| teeth\[0\]\.dentin\.albedo\[0\] \| [0-9.]+ \| ([0-9.]+|not identified) \|" "$r"
+# --evaluate re-renders a finished run with the study's seeds: at the study's eval_spp its row
+# must be the study's own image-error row, figure for figure.
+"$study" --evaluate="$out/study/single/literature_gauss_newton" --capture="$out/study/single/capture" \
+    --fitted_lights=3 --out="$out/eval" --threads=2 > /dev/null
+e="$out/eval/EVALUATION.md"
+row="$(grep -F "| $out/study/single/literature_gauss_newton |" "$e" | sed 's/^| [^|]* |//')"
+test -n "$row" || { echo "EVALUATION.md has no row for the run"; exit 1; }
+grep -qF -- "| gauss_newton |$row" "$r" || { echo "--evaluate differs from RESULTS.md: $row"; exit 1; }
 echo "recovery_study_test: ok"
