@@ -306,18 +306,31 @@ Eigen::MatrixXd FitSession::GaussNewtonMatrix(int stage, const std::vector<int>&
   // minimiser applies dx/du at each step (its chain hook, below).
   const int n = static_cast<int>(scalars.size());
   Eigen::MatrixXd h = estimate.information;
-  std::ostringstream z;
+  std::ostringstream z, held;
   z.precision(3);
+  std::vector<int> hold;
   for (int a = 0; a < n; ++a) {
     const double sd = std::sqrt(estimate.null_variance[a]);
-    z << " " << (sd > 0 ? h(a, a) / sd : 0.0);
+    const double za = sd > 0 ? h(a, a) / sd : 0.0;
+    z << " " << za;
     h(a, a) += options_.hessian_ridge_sds * sd;
+    if (options_.hessian_hold_below_z > 0 && za < options_.hessian_hold_below_z) hold.push_back(a);
+  }
+  // A zero row and column is the minimiser's sign for a scalar it must hold.
+  for (int a : hold) {
+    h.row(a).setZero();
+    h.col(a).setZero();
+    held << " " << evaluator_->layout().name(scalars[a]);
   }
   h /= evaluator_->normaliser();
   LOG(INFO) << "Gauss-Newton matrix of " << n << " scalars from " << training_.size()
             << " photos x 2 Jacobians at " << render.spp << " spp in "
             << std::chrono::duration<double>(std::chrono::steady_clock::now() - start).count()
             << " s; information z per scalar:" << z.str();
+  if (!hold.empty()) {
+    LOG(INFO) << hold.size() << " scalar(s) with z < " << options_.hessian_hold_below_z
+              << " held:" << held.str();
+  }
   return h;
 }
 

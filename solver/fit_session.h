@@ -35,6 +35,10 @@ struct FitOptions {
   // estimate cannot tell from its noise must not get a huge step from the noise's near-zero
   // eigenvalues. The noise SD of H_ii is sqrt(Σ_rows (J₁J₂)²) (InformationEstimate).
   double hessian_ridge_sds = 3.0;
+  // Scalars whose information z (H_ii over its noise SD) is below this are held at their value
+  // for the stage: the photos do not tell them from the renders' noise, so a step could only move
+  // them by noise. 0: off (every scalar moves).
+  double hessian_hold_below_z = 0.0;
   // Per-group multipliers of Adam's learning rate (enamel, dentin, shape, surface, gums,
   // diffuse), by the group of the parameter block.
   double lr_scale_shape = 0.5;

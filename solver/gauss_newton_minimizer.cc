@@ -82,6 +82,15 @@ void GaussNewtonMinimizer::Minimize(GaussNewtonState* state) {
   }
   CHECK_EQ(state->information.size(), size_t(n) * n)
       << "stored A does not match the active scalars";
+  std::vector<int> moving;  // the scalars A has a nonzero row for; the others are held
+  for (int a = 0; a < n; ++a) {
+    for (int b = 0; b < n; ++b) {
+      if (state->information[size_t(a) * n + b] != 0) {
+        moving.push_back(a);
+        break;
+      }
+    }
+  }
 
   while (state->iteration < options_.max_iterations) {
     const int t = state->iteration;
@@ -105,9 +114,13 @@ void GaussNewtonMinimizer::Minimize(GaussNewtonState* state) {
     info.skipped = !finite;
     if (finite) {
       info.gradient_norm = g.norm();
-      const Eigen::MatrixXd h_inverse =
-          RegularisedInverse(HessianInU(*state), options_.min_relative_eigenvalue);
-      Eigen::VectorXd step = -options_.step_fraction * (h_inverse * g);
+      Eigen::VectorXd step = Eigen::VectorXd::Zero(n);
+      if (!moving.empty()) {
+        const Eigen::MatrixXd h = HessianInU(*state);
+        const Eigen::MatrixXd h_inverse =
+            RegularisedInverse(h(moving, moving), options_.min_relative_eigenvalue);
+        step(moving) = -options_.step_fraction * (h_inverse * g(moving));
+      }
       // Component by component: a variable that starts on a transform's flat tail (a clear
       // surface layer at u = 5) asks for a huge step in u; scaling the whole step down to it
       // would stall every other variable.

@@ -70,7 +70,8 @@ class GaussNewtonMinimizer {
                        const GaussNewtonOptions& options);
 
   // Called once when the state has no A: the Gauss–Newton matrix of the cost (½ Σ r²) over the
-  // active scalars at the current values, n_active × n_active, with respect to x(u).
+  // active scalars at the current values, n_active × n_active, with respect to x(u). A scalar
+  // whose row of A is all zero is held (no step; left out of the inverse).
   std::function<Eigen::MatrixXd()> compute_information;
   // D = dx/du of the active scalars at the current point (n_active); unset: x = u, D = 1.
   std::function<Eigen::VectorXd()> chain;

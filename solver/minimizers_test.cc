@@ -437,6 +437,25 @@ TEST(GaussNewtonMinimizerTest, ChainAppliesTheTransformsDerivativeAtEveryStep) {
   EXPECT_GT(run(false), 0.05);
 }
 
+TEST(GaussNewtonMinimizerTest, HoldsTheScalarsWhoseRowOfTheMatrixIsZero) {
+  NoisyQuadratic q;
+  GaussNewtonOptions options;
+  options.max_iterations = 40;
+  GaussNewtonMinimizer gn(&q.problem, {q.x.data()}, q.residuals, {true, true, true}, options);
+  gn.compute_information = [&] {
+    Eigen::MatrixXd a = q.Hessian();
+    a(0, 1) = a(1, 0) = 0.3;  // a coupling through the held scalar must not leak into a step
+    a.row(1).setZero();
+    a.col(1).setZero();
+    return a;
+  };
+  GaussNewtonState state;
+  gn.Minimize(&state);
+  EXPECT_EQ(q.x[1], 0.0) << "held at its start";
+  EXPECT_NEAR(q.x[0], q.a[0], 1e-6);
+  EXPECT_NEAR(q.x[2], q.a[2], 1e-6);
+}
+
 TEST(GaussNewtonMinimizerTest, RegularisedInverseFloorsSmallAndNegativeEigenvalues) {
   // Eigenvalues 4, 1e-9, -2 in a rotated basis: the inverse has 1/4 and twice 1/(1e-4 * 4).
   const Eigen::Matrix3d q = Eigen::AngleAxisd(0.7, Eigen::Vector3d(1, 2, 3).normalized()).matrix();

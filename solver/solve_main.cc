@@ -75,6 +75,10 @@ DEFINE_double(gn_step, 0.5,
 DEFINE_double(gn_max_step, 1.0,
               "gauss_newton: largest change of any unconstrained variable in one step (larger "
               "components are clipped to it).");
+DEFINE_double(gn_hold_below_z, 0,
+              "gauss_newton: hold the scalars whose information z in the matrix estimate (its "
+              "diagonal over its own noise SD, logged) is below this: the photos do not tell "
+              "them from the renders' noise. 0: off.");
 DEFINE_int32(hessian_spp, 64,
              "gauss_newton: samples per pixel of each of the two Jacobian renders per training "
              "photo that estimate the Gauss-Newton matrix at the start of each stage.");
@@ -222,12 +226,13 @@ int Main() {
       FLAGS_checkpoint_every < 1 || FLAGS_minibatch < 0 || FLAGS_learning_rate <= 0 ||
       FLAGS_lr_decay <= 0 || FLAGS_lr_decay > 1 || FLAGS_average_tail < 0 ||
       FLAGS_average_tail > 1 || FLAGS_gn_step <= 0 || FLAGS_gn_step > 1 || FLAGS_gn_max_step <= 0 ||
-      FLAGS_hessian_spp < 1) {
+      FLAGS_gn_hold_below_z < 0 || FLAGS_hessian_spp < 1) {
     return Fail(kExitBadInput,
                 "out of range: need --iterations >= 0, --spp >= 0, --gradient_spp >= 0, "
                 "--downsample >= 1, --checkpoint_every >= 1, --minibatch >= 0, "
                 "--learning_rate > 0, 0 < --lr_decay <= 1, 0 <= --average_tail <= 1, "
-                "0 < --gn_step <= 1, --gn_max_step > 0, --hessian_spp >= 1");
+                "0 < --gn_step <= 1, --gn_max_step > 0, --gn_hold_below_z >= 0, "
+                "--hessian_spp >= 1");
   }
   std::string error;
   FitGroups groups;
@@ -294,6 +299,7 @@ int Main() {
   fopts.gauss_newton.max_step = FLAGS_gn_max_step;
   fopts.gauss_newton.average_tail = FLAGS_average_tail;
   fopts.hessian_spp = FLAGS_hessian_spp;
+  fopts.hessian_hold_below_z = FLAGS_gn_hold_below_z;
   fopts.checkpoint_every = FLAGS_checkpoint_every;
   fopts.holdout_every = FLAGS_holdout_every;
   fopts.out_dir = FLAGS_out;

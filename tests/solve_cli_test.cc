@@ -74,6 +74,7 @@ TEST_F(SolveCliTest, BadInputExitsTwoWithAMessage) {
       {Common() + out + " --downsample=0", "--downsample"},
       {Common() + out + " --optimizer=gauss_newton --gn_step=0", "--gn_step"},
       {Common() + out + " --gn_max_step=-1", "--gn_max_step"},
+      {Common() + out + " --gn_hold_below_z=-1", "--gn_hold_below_z"},
       {Common() + " --dump_gradient=" + dir_->path() + "/g.json", "--iterations=0"},
   };
   for (const Case& c : cases) {
@@ -171,6 +172,35 @@ TEST_F(SolveCliTest, GaussNewtonResumeContinuesBitForBit) {
   std::ifstream in(b + "/solver_state.json");
   const nlohmann::json state = nlohmann::json::parse(in);
   EXPECT_EQ(state.at("gauss_newton").at("information").size(), 36u);  // 6 enamel scalars
+}
+
+// --gn_hold_below_z: off by default (not even a negative z holds a scalar); above every z it
+// holds every scalar at the scene's value.
+TEST_F(SolveCliTest, GaussNewtonHoldsTheScalarsBelowTheInformationThreshold) {
+  const std::string args = Common() + " --optimizer=gauss_newton --hessian_spp=2 --iterations=2";
+  Result r = RunCommand(kSolve + args + " --fit=enamel,dentin,shape,surface --out=" + dir_->path() +
+                        "/gn_hold_none");
+  ASSERT_EQ(r.status, 0) << r.output;
+  const size_t z = r.output.find("information z per scalar:");
+  ASSERT_NE(z, std::string::npos) << r.output;
+  ASSERT_NE(r.output.substr(z, r.output.find('\n', z) - z).find(" -"), std::string::npos)
+      << "the case needs a scalar with a negative z estimate:\n"
+      << r.output;
+  EXPECT_EQ(r.output.find(" held:"), std::string::npos) << r.output;
+  const std::string all = dir_->path() + "/gn_hold_all";
+  r = RunCommand(kSolve + args + " --fit=enamel --gn_hold_below_z=1e30 --out=" + all);
+  ASSERT_EQ(r.status, 0) << r.output;
+  EXPECT_NE(r.output.find("6 scalar(s) with z < 1e+30 held:"), std::string::npos) << r.output;
+  std::ifstream scene_in(Scene()), fit_in(all + "/fit.json");
+  const nlohmann::json scene = nlohmann::json::parse(scene_in), fit = nlohmann::json::parse(fit_in);
+  const nlohmann::json& start = scene.at("teeth")[0].at("enamel");
+  for (const char* key : {"sigma_t", "albedo"}) {
+    for (int c = 0; c < 3; ++c) {
+      const double x = start.at(key)[c].get<double>();
+      EXPECT_NEAR(fit.at("teeth")[0].at("enamel").at(key)[c].get<double>(), x, 1e-12 * x)
+          << key << "[" << c << "]";
+    }
+  }
 }
 
 TEST_F(SolveCliTest, SigtermLeavesAValidFit) {
