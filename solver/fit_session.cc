@@ -11,6 +11,7 @@
 
 #include "data/file_util.h"
 #include "data/scene_parameters.h"
+#include "model/parameter_transforms.h"
 #include "render/progress_bar.h"
 #include "solver/information_matrix.h"
 
@@ -356,10 +357,10 @@ bool FitSession::RunGaussNewtonStage(int stage, bool* interrupted, std::string* 
   };
   minimizer.chain = [&] {
     const std::vector<double>& u = problem_->u();
-    const std::vector<double> dx_du =
-        ChainToUnconstrained(std::vector<double>(u.size(), 1.0), u, evaluator_->layout());
     Eigen::VectorXd d(scalars.size());
-    for (size_t a = 0; a < scalars.size(); ++a) d[a] = dx_du[scalars[a]];
+    for (size_t a = 0; a < scalars.size(); ++a) {
+      d[a] = PhysicalDerivative(evaluator_->layout().kind(scalars[a]), u[scalars[a]]);
+    }
     return d;
   };
   ProgressBar bar("stage " + std::to_string(stage + 1) + " gauss_newton", fs.iterations);
