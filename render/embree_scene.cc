@@ -48,7 +48,10 @@ bool DentinPointQueryCallback(RTCPointQueryFunctionArguments* args) {
 }  // namespace
 
 EmbreeScene::EmbreeScene(const Scene& scene) {
-  device_ = rtcNewDevice("threads=1");  // queries only; our own TBB tiles parallelise
+  // No "threads=N": Debian's Embree runs on TBB, and a thread count there becomes a process-wide
+  // tbb::global_control that caps every arena of ours too (issue 12). Left unset, Embree shares
+  // the process's TBB and our tile arenas decide the parallelism.
+  device_ = rtcNewDevice(nullptr);
   CHECK(device_ != nullptr) << "rtcNewDevice failed: " << rtcGetDeviceError(nullptr);
   rtcSetDeviceErrorFunction(device_, EmbreeErrorHandler, nullptr);
   scene_ = rtcNewScene(device_);

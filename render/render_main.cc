@@ -127,7 +127,8 @@ int Main() {
     }
     LOG(INFO) << stem << ".exr: " << image.width << "x" << image.height << ", " << stats.seconds
               << " s, " << stats.paths / stats.seconds * 1e-6 << " Mpaths/s, "
-              << stats.rays / stats.seconds * 1e-6 << " Mrays/s";
+              << stats.rays / stats.seconds * 1e-6 << " Mrays/s on " << stats.threads_used
+              << " thread(s)";
   }
   return 0;
 }

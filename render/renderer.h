@@ -35,6 +35,7 @@ struct RenderStats {
   double seconds = 0;
   uint64_t paths = 0;  // camera paths traced
   uint64_t rays = 0;   // Embree queries (intersections and occlusion segments)
+  int threads_used = 0;  // distinct OS threads that traced at least one tile
 };
 
 class Renderer {

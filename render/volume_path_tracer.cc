@@ -12,6 +12,7 @@
 #include <limits>
 #include <functional>
 #include <mutex>
+#include <thread>
 
 #include "model/absorption_lookup.h"
 #include "model/fresnel.h"
@@ -570,13 +571,13 @@ RenderOptions VolumePathTracer::Resolve(const RenderOptions& options_in) const {
 
 template <class PixelFn>
 void VolumePathTracer::ForEachPixelInTiles(const Camera& camera, const RenderOptions& options,
-                                           PixelFn&& trace_pixel,
-                                           std::vector<uint64_t>* tile_rays,
+                                           PixelFn&& trace_pixel, TileLog* tiles,
                                            const std::function<void(int)>& end_of_tile) const {
   const int tiles_x = (camera.width + kTileSize - 1) / kTileSize;
   const int tiles_y = (camera.height + kTileSize - 1) / kTileSize;
   const int num_tiles = tiles_x * tiles_y;
-  tile_rays->assign(num_tiles, 0);
+  tiles->rays.assign(num_tiles, 0);
+  tiles->thread.assign(num_tiles, std::thread::id());
   std::mutex progress_mutex;
   int tiles_done = 0;
   auto render_tile = [&](int tile) {
@@ -587,7 +588,8 @@ void VolumePathTracer::ForEachPixelInTiles(const Camera& camera, const RenderOpt
     for (int y = y0; y < y1; ++y) {
       for (int x = x0; x < x1; ++x) trace_pixel(x, y, &rays);
     }
-    (*tile_rays)[tile] = rays;
+    tiles->rays[tile] = rays;
+    tiles->thread[tile] = std::this_thread::get_id();
     if (end_of_tile) end_of_tile(tile);
     if (options.progress) {
       std::lock_guard<std::mutex> lock(progress_mutex);
@@ -613,13 +615,18 @@ uint64_t PixelKey(int camera_index, int light_index, int x, int y, int width) {
          (uint64_t(y) * width + x);
 }
 
+template <class TileLog>
 void FillStats(const std::chrono::steady_clock::time_point& start, uint64_t paths,
-               const std::vector<uint64_t>& tile_rays, RenderStats* stats) {
+               const TileLog& tiles, RenderStats* stats) {
   if (!stats) return;
   stats->seconds = std::chrono::duration<double>(std::chrono::steady_clock::now() - start).count();
   stats->paths = paths;
   stats->rays = 0;
-  for (uint64_t r : tile_rays) stats->rays += r;
+  for (uint64_t r : tiles.rays) stats->rays += r;
+  std::vector<std::thread::id> threads = tiles.thread;
+  std::sort(threads.begin(), threads.end());
+  stats->threads_used =
+      static_cast<int>(std::unique(threads.begin(), threads.end()) - threads.begin());
 }
 
 }  // namespace
@@ -669,9 +676,9 @@ std::vector<Rgb> VolumePathTracer::RenderRadiance(int camera_index, int light_in
     image[size_t(y) * camera.width + x] =
         TracePixel(pinhole, light, options, pass, key, x, y, rays, nullptr, nullptr, nullptr);
   };
-  std::vector<uint64_t> tile_rays;
-  ForEachPixelInTiles(camera, options, trace_pixel, &tile_rays, nullptr);
-  FillStats(start, uint64_t(camera.width) * camera.height * options.spp, tile_rays, stats);
+  TileLog tile_log;
+  ForEachPixelInTiles(camera, options, trace_pixel, &tile_log, nullptr);
+  FillStats(start, uint64_t(camera.width) * camera.height * options.spp, tile_log, stats);
   return image;
 }
 
@@ -709,13 +716,13 @@ void VolumePathTracer::RenderGradient(int camera_index, int light_index,
     const uint64_t key = PixelKey(camera_index, light_index, x, y, camera.width);
     TracePixel(pinhole, light, options, pass, key, x, y, rays, &sink, &layout, nullptr);
   };
-  std::vector<uint64_t> tile_rays;
-  ForEachPixelInTiles(camera, options, trace_pixel, &tile_rays,
+  TileLog tile_log;
+  ForEachPixelInTiles(camera, options, trace_pixel, &tile_log,
                       [&](int tile) { accumulators.local().Flush(&tile_gradients[tile]); });
   for (const auto& tile : tile_gradients) {
     for (const auto& [index, value] : tile) (*gradient)[index] += value;
   }
-  FillStats(start, uint64_t(camera.width) * camera.height * options.spp, tile_rays, stats);
+  FillStats(start, uint64_t(camera.width) * camera.height * options.spp, tile_log, stats);
 }
 
 std::vector<std::vector<Rgb>> VolumePathTracer::RenderAlbedoPowers(
@@ -735,8 +742,8 @@ std::vector<std::vector<Rgb>> VolumePathTracer::RenderAlbedoPowers(
     for (Rgb& b : tally.bins) b /= options.spp;
     bins[size_t(y) * camera.width + x] = std::move(tally.bins);
   };
-  std::vector<uint64_t> tile_rays;
-  ForEachPixelInTiles(camera, options, trace_pixel, &tile_rays, nullptr);
+  TileLog tile_log;
+  ForEachPixelInTiles(camera, options, trace_pixel, &tile_log, nullptr);
   return bins;
 }
 
@@ -761,8 +768,8 @@ Eigen::MatrixXd VolumePathTracer::RenderJacobian(int camera_index, int light_ind
     const int row = 3 * (y * camera.width + x);
     jacobian.middleRows(row, 3) = rows / options.spp;  // pixels own disjoint rows
   };
-  std::vector<uint64_t> tile_rays;
-  ForEachPixelInTiles(camera, options, trace_pixel, &tile_rays, nullptr);
+  TileLog tile_log;
+  ForEachPixelInTiles(camera, options, trace_pixel, &tile_log, nullptr);
   return jacobian;
 }
 

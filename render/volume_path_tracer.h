@@ -6,6 +6,7 @@
 #define IVORY_RENDER_VOLUME_PATH_TRACER_H_
 
 #include <memory>
+#include <thread>
 #include <vector>
 
 #include <Eigen/Core>
@@ -109,10 +110,15 @@ class VolumePathTracer : public Renderer {
   const Scene& scene() const { return scene_; }
 
  private:
+  // What each tile of a pass did: its Embree queries and the thread that traced it.
+  struct TileLog {
+    std::vector<uint64_t> rays;
+    std::vector<std::thread::id> thread;
+  };
   // Tiles of the camera's image, each traced by `trace_pixel(x, y, rays)` on TBB workers.
   template <class PixelFn>
   void ForEachPixelInTiles(const Camera& camera, const RenderOptions& options,
-                           PixelFn&& trace_pixel, std::vector<uint64_t>* tile_rays,
+                           PixelFn&& trace_pixel, TileLog* tiles,
                            const std::function<void(int)>& end_of_tile) const;
   RenderOptions Resolve(const RenderOptions& options) const;
   // The mean of a pixel's `spp` camera paths (one counter-based stream per sample); the sink and

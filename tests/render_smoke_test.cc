@@ -1,6 +1,8 @@
 // Whole-image properties of the renderer on small analytic scenes.
 #include <gtest/gtest.h>
 
+#include <thread>
+
 #include "render/renderer.h"
 #include "tests/test_scenes.h"
 
@@ -42,6 +44,32 @@ TEST(RenderSmokeTest, SameImageForOneAndTwoThreadsDifferentForAnotherSeed) {
   double sum = 0;
   for (float v : a.pixels) sum += v;
   EXPECT_GT(sum, 0) << "a lit translucent sphere must be visible";
+}
+
+// Issue 12: an Embree device created with "threads=1" capped the whole process's TBB at one
+// thread, so "--threads=2" ran on one core and the test above compared one thread with one.
+TEST(RenderSmokeTest, TwoThreadRenderRunsOnTwoThreads) {
+  if (std::thread::hardware_concurrency() < 2) GTEST_SKIP() << "one core: nothing to check";
+  Scene scene = SphereToothScene();
+  scene.cameras[0] = LookAtCamera("c", {0, 0, 60}, 64, 64, 120);  // 16 tiles of 16 x 16
+  std::string error;
+  auto renderer = Renderer::Create(scene, &error);
+  ASSERT_TRUE(renderer) << error;
+  RenderOptions options;
+  options.threads = 2;
+  options.spp = 16;
+  // A worker may be slow to join on a loaded machine; a cap makes every try one thread.
+  int most = 0;
+  for (int attempt = 0; attempt < 5 && most < 2; ++attempt) {
+    RenderStats stats;
+    renderer->Render(0, 0, options, &stats);
+    most = std::max(most, stats.threads_used);
+  }
+  EXPECT_EQ(most, 2) << "a 2-thread render ran its tiles on " << most << " thread(s)";
+  options.threads = 1;
+  RenderStats one;
+  renderer->Render(0, 0, options, &one);
+  EXPECT_EQ(one.threads_used, 1);
 }
 
 }  // namespace
