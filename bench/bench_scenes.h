@@ -40,6 +40,9 @@ namespace bench {
 constexpr int kWidth = 64;
 constexpr int kHeight = 48;
 constexpr int kSpp = 4;
+// ivory_synth's default photo size: BM_CaptureImagePass renders the incisor at it.
+constexpr int kCaptureWidth = 128;
+constexpr int kCaptureHeight = 96;
 constexpr uint64_t kSeed = 1;
 constexpr double kPi = 3.14159265358979323846;
 // Rays per thread and batch of the raw Embree measurement.
@@ -72,16 +75,18 @@ constexpr double kTexelAbsorption = 0.95;
 // and one light, with the literature parameters; with texture_size > 0 every tooth's surface
 // gets an N x N absorption texture of 0.95 (the synthetic teeth have UVs), with
 // kConstantAbsorption the constant absorption 0.95. Built once, cached.
-inline const BenchScene& GetScene(int teeth, int texture_size = 0) {
-  static std::map<std::pair<int, int>, std::unique_ptr<BenchScene>> cache;
-  auto& slot = cache[{teeth, texture_size}];
+// width x height other than the bench resolution: the capture at that size (kCapture*).
+inline const BenchScene& GetScene(int teeth, int texture_size = 0, int width = kWidth,
+                                  int height = kHeight) {
+  static std::map<std::tuple<int, int, int, int>, std::unique_ptr<BenchScene>> cache;
+  auto& slot = cache[{teeth, texture_size, width, height}];
   if (slot) return *slot;
   SyntheticCaptureOptions options;
   options.teeth = teeth;
   options.cameras = 1;
   options.lights = 1;
-  options.width = kWidth;
-  options.height = kHeight;
+  options.width = width;
+  options.height = height;
   options.spp = kSpp;
   options.seed = kSeed;
   auto bench = std::make_unique<BenchScene>();
@@ -358,6 +363,19 @@ inline void RunImagePass(benchmark::State& state, int teeth, int threads) {
   const BenchScene& s = GetScene(teeth);
   const RenderOptions options = BenchOptions(threads);
   RunPass(state, ResultKey{"image", teeth, threads}, teeth, threads, [&] {
+    RenderStats stats;
+    std::vector<Rgb> image = s.tracer->RenderRadiance(0, 0, options, &stats);
+    benchmark::DoNotOptimize(image.data());
+    return stats;
+  });
+}
+
+// The same pass on the single incisor at ivory_synth's default 128x96 (48 tiles of 16 x 16),
+// what `ivory_render --threads=T` does per photo: the wall-clock scaling with threads.
+inline void RunCaptureImagePass(benchmark::State& state, int threads) {
+  const BenchScene& s = GetScene(1, 0, kCaptureWidth, kCaptureHeight);
+  const RenderOptions options = BenchOptions(threads);
+  RunPass(state, ResultKey{"capture", 1, threads}, 1, threads, [&] {
     RenderStats stats;
     std::vector<Rgb> image = s.tracer->RenderRadiance(0, 0, options, &stats);
     benchmark::DoNotOptimize(image.data());

@@ -46,6 +46,17 @@ void BM_ImagePass(benchmark::State& state) {
 }
 BENCHMARK(BM_ImagePass)->Apply(SceneThreadArgs)->UseRealTime()->Unit(benchmark::kMillisecond);
 
+// Wall-clock scaling with threads where a user sees it: one 128x96 photo of the incisor.
+void BM_CaptureImagePass(benchmark::State& state) {
+  RunCaptureImagePass(state, static_cast<int>(state.range(0)));
+}
+BENCHMARK(BM_CaptureImagePass)
+    ->Apply([](benchmark::internal::Benchmark* b) {
+      for (int threads : ThreadCounts()) b->Arg(threads);
+    })
+    ->UseRealTime()
+    ->Unit(benchmark::kMillisecond);
+
 // The closest-point query of the sigmoid blend (EmbreeScene::ClosestDentinPoint, radius 8 s)
 // that the tracer runs at every scattering vertex inside a tooth; RenderStats::rays does not
 // count it. Points uniform in tooth 0's enamel bounding box, one thread.
@@ -89,7 +100,8 @@ void PrintSummary() {
               "ratio_cpu");
   for (const auto& [key, r] : Results()) {
     const auto& [kind, teeth, threads] = key;
-    if (kind != "image") continue;
+    if (kind != "image" && kind != "capture") continue;
+    if (kind == "capture") continue;  // its own table below
     std::printf(
         "%-6d %7d %3d %14.3f %14.3f %14.4f %14.3f %8.3f %10.3f\n", teeth, threads, r.invocations(),
         r.MedianOf([](const PassTotals&, const RawBatch& e) { return e.RaysPerSecond() * 1e-6; }),
@@ -103,6 +115,25 @@ void PrintSummary() {
         r.MedianOf([](const PassTotals& p, const RawBatch& e) {
           return p.MraysPerCpuSecond() * 1e6 / e.RaysPerCpuSecond();
         }));
+  }
+  // Thread scaling of the 128x96 incisor photo against one thread, and Embree's own scaling on
+  // the same scene measured in the same invocations (the machine's ceiling).
+  const auto one = Results().find(ResultKey{"capture", 1, 1});
+  if (one == Results().end()) return;
+  const auto paths = [](const PassTotals& p, const RawBatch&) { return p.MpathsPerSecond(); };
+  const auto raw = [](const PassTotals&, const RawBatch& e) { return e.RaysPerSecond() * 1e-6; };
+  const double base = one->second.MedianOf(paths), base_raw = one->second.MedianOf(raw);
+  std::printf(
+      "\nThread scaling, incisor at %dx%d, %d spp (BM_CaptureImagePass; medians over n "
+      "invocations)\n%7s %3s %14s %10s %16s %10s\n",
+      kCaptureWidth, kCaptureHeight, kSpp, "threads", "n", "image_Mpaths/s", "speedup",
+      "embree_Mrays/s", "speedup");
+  for (const auto& [key, r] : Results()) {
+    const auto& [kind, teeth, threads] = key;
+    if (kind != "capture") continue;
+    std::printf("%7d %3d %14.4f %10.3f %16.3f %10.3f\n", threads, r.invocations(),
+                r.MedianOf(paths), r.MedianOf(paths) / base, r.MedianOf(raw),
+                r.MedianOf(raw) / base_raw);
   }
 }
 
