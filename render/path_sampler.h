@@ -33,7 +33,16 @@ class PathSampler {
 
   uint64_t dimension() const { return dimension_; }
 
+  // An independent stream derived from this one's key, leaving this one's counter untouched:
+  // a side estimate (the dentin interface term's virtual vertex) must not shift the numbers of
+  // the path that spawned it.
+  PathSampler Fork(uint64_t stream) const {
+    return PathSampler(MixBits(key_ ^ MixBits(stream ^ 0x5bd1e9955bd1e995ull)));
+  }
+
  private:
+  explicit PathSampler(uint64_t key) : key_(key) {}
+
   uint64_t key_;
   uint64_t dimension_ = 0;
 };

@@ -84,6 +84,8 @@ struct GradientSink {
   GradientAccumulator* accumulator = nullptr;
   // Jacobian mode (when rows != nullptr): L_c S_c into row c of the current pixel's 3 x P block.
   Eigen::Matrix<double, 3, Eigen::Dynamic>* rows = nullptr;
+  // Estimate the dentin interface term at every crossing of D (GradientPassOptions).
+  bool dentin_interface_term = true;
 
   void Deposit(const Rgb& contribution, const PathScore& score) {
     for (const ScoreEntry& e : score.entries()) {

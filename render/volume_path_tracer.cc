@@ -182,25 +182,100 @@ void VolumePathTracer::ScoreBoundary(int geometry, const SurfaceHit& hit, const 
   }
 }
 
+bool VolumePathTracer::DentinCrossingRates(const SurfaceHit& hit, const Eigen::Vector3d& dir,
+                                           Eigen::Vector3d* dt_dc) const {
+  const DentinBlendShape& shape = embree_.blend_shape(embree_.info(hit.geometry).object);
+  if (shape.num_modes() == 0) return false;
+  const double n_dot_w = hit.normal.dot(dir);
+  if (n_dot_w == 0) return false;
+  const Eigen::Vector3i& tri = embree_.mesh(hit.geometry).triangles[hit.triangle];
+  dt_dc->setZero();
+  for (int k = 0; k < shape.num_modes(); ++k) {
+    // δt_b = (n · Σ b_i δv_i) / (n · ω), δv_i = ΔB_{k,i} δc_k.
+    double d = 0;
+    for (int i = 0; i < 3; ++i) d += hit.b[i] * hit.normal.dot(shape.delta(k, tri[i]));
+    (*dt_dc)[k] = d / n_dot_w;
+  }
+  return true;
+}
+
 void VolumePathTracer::ScoreDentinCrossing(const SurfaceHit& hit, const Eigen::Vector3d& dir,
                                            const Region& exited, const Region& entered,
                                            const ParameterLayout& layout,
                                            PathScore* score) const {
-  const int tooth = embree_.info(hit.geometry).object;
-  const DentinBlendShape& shape = embree_.blend_shape(tooth);
-  if (shape.num_modes() == 0) return;
   const Rgb dsigma = SigmaT(entered) - SigmaT(exited);  // ∂ ln T / ∂t_b
   if ((dsigma == 0).all()) return;
-  const double n_dot_w = hit.normal.dot(dir);
-  if (n_dot_w == 0) return;
-  const Eigen::Vector3i& tri = embree_.mesh(hit.geometry).triangles[hit.triangle];
-  for (int k = 0; k < shape.num_modes(); ++k) {
-    // δt_b = (n · Σ b_i δv_i) / (n · ω), δv_i = ΔB_{k,i} δc_k.
-    double dt_dc = 0;
-    for (int i = 0; i < 3; ++i) dt_dc += hit.b[i] * hit.normal.dot(shape.delta(k, tri[i]));
-    dt_dc /= n_dot_w;
-    score->AddScalar(layout.ToothDentinWeights(tooth) + k, dsigma * dt_dc);
+  Eigen::Vector3d dt_dc;
+  if (!DentinCrossingRates(hit, dir, &dt_dc)) return;
+  const int tooth = embree_.info(hit.geometry).object;
+  const int modes = embree_.blend_shape(tooth).num_modes();
+  for (int k = 0; k < modes; ++k) {
+    score->AddScalar(layout.ToothDentinWeights(tooth) + k, dsigma * dt_dc[k]);
   }
+}
+
+void VolumePathTracer::DepositDentinInterfaceTerm(
+    const SurfaceHit& hit, const Eigen::Vector3d& dir, const Region& exited,
+    const Region& entered, const MediumState& before, const MediumState& after, const Rgb& prefix,
+    int depth, const PointLight& light, const RenderOptions& options, PathSampler* sampler,
+    uint64_t* rays, const ParameterLayout& layout, GradientSink* sink) const {
+  // On D itself q = 0, so l = 1/2 from either side: α_mix and the phase are continuous there
+  // and only σt jumps, σs,exited − σs,entered = α_mix (σt,exited − σt,entered).
+  const int tooth = embree_.info(hit.geometry).object;
+  const Medium& e = scene_.teeth[tooth].enamel;
+  const Medium& d = scene_.teeth[tooth].dentin;
+  const Rgb albedo = 0.5 * (e.albedo + d.albedo);
+  const Rgb jump = albedo * (SigmaT(exited) - SigmaT(entered));
+  if ((jump * prefix == 0).all()) return;
+  Eigen::Vector3d dt_dc;
+  if (!DentinCrossingRates(hit, dir, &dt_dc)) return;
+  TwoLobePhase phase;
+  phase.beta = 0.5 * (e.phase.beta + d.phase.beta);
+  phase.g1 = 0.5 * (e.phase.g1 + d.phase.g1);
+  phase.g2 = 0.5 * (e.phase.g2 + d.phase.g2);
+  // A direction leaving x_b is in the medium on its side of D.
+  const double side = dir.dot(hit.normal);
+  auto state_towards = [&](const Eigen::Vector3d& w) {
+    return (w.dot(hit.normal) < 0) == (side < 0) ? after : before;
+  };
+
+  // ---- In-scattered radiance at the virtual vertex: next-event estimation ...
+  Rgb in_scattered = Rgb::Zero();
+  Eigen::Vector3d wl = light.position - hit.position;
+  const double r = wl.norm();
+  wl /= r;
+  in_scattered += EvalTwoLobe(phase, dir.dot(wl)) *
+                  ShadowTransmittance(hit.position, wl, r, state_towards(wl), rays, hit.geometry,
+                                      hit.triangle) *
+                  light.intensity / (r * r);
+  // ... plus one continuation path, its direction from the channel mixture of the phase.
+  if (depth + 1 < options.max_depth) {
+    Eigen::Vector3d next_dir;
+    Rgb direction_weight;
+    const double u0 = sampler->Next(), u1 = sampler->Next();
+    const double u2 = sampler->Next(), u3 = sampler->Next();
+    if (options.fixed_proposal) {
+      next_dir = SampleSphere(u2, u3);
+      direction_weight = EvalTwoLobe(phase, dir.dot(next_dir)) / kIsotropicPdf;
+    } else {
+      const PhaseSample ps = SampleTwoLobe(phase, dir, u0, u1, u2, u3);
+      next_dir = ps.direction;
+      direction_weight = ps.value / ps.pdf;
+    }
+    PathStart start;
+    start.state = state_towards(next_dir);
+    start.last_geometry = hit.geometry;
+    start.last_triangle = hit.triangle;
+    start.depth = depth + 1;
+    in_scattered += direction_weight * TraceFrom(hit.position, next_dir, start, light, options,
+                                                 sampler, rays, nullptr, nullptr, nullptr);
+  }
+  PathScore rates;
+  const int modes = embree_.blend_shape(tooth).num_modes();
+  for (int k = 0; k < modes; ++k) {
+    rates.AddScalar(layout.ToothDentinWeights(tooth) + k, Rgb::Constant(dt_dc[k]));
+  }
+  sink->Deposit(prefix * jump * in_scattered, rates);
 }
 
 Eigen::Vector3d VolumePathTracer::BlendWeightGradient(const ScatteringVertex& v) const {
@@ -329,6 +404,15 @@ Rgb VolumePathTracer::TracePath(const Eigen::Vector3d& camera_origin,
                                 const PointLight& light, const RenderOptions& options,
                                 PathSampler* sampler, uint64_t* rays, GradientSink* sink,
                                 const ParameterLayout* layout, AlbedoPowerTally* tally) const {
+  return TraceFrom(camera_origin, camera_direction, PathStart(), light, options, sampler, rays,
+                   sink, layout, tally);
+}
+
+Rgb VolumePathTracer::TraceFrom(const Eigen::Vector3d& start_origin,
+                                const Eigen::Vector3d& start_direction, const PathStart& start,
+                                const PointLight& light, const RenderOptions& options,
+                                PathSampler* sampler, uint64_t* rays, GradientSink* sink,
+                                const ParameterLayout* layout, AlbedoPowerTally* tally) const {
   Rgb radiance = Rgb::Zero();
   // Spectral MIS at the level of the whole path (the one-sample balance heuristic over the
   // channel that drives every chromatic sampling decision, as in pbrt-v4's volumetric path
@@ -339,11 +423,12 @@ Rgb VolumePathTracer::TracePath(const Eigen::Vector3d& camera_origin,
   Rgb weight = Rgb::Ones();
   Rgb pdf_ratio = Rgb::Ones();
   const int hero = std::min(2, static_cast<int>(3 * sampler->Next()));
-  MediumState state;
-  Eigen::Vector3d origin = camera_origin;
-  Eigen::Vector3d dir = camera_direction;
-  int last_geometry = -1, last_triangle = -1;
-  int depth = 0;
+  MediumState state = start.state;
+  Eigen::Vector3d origin = start_origin;
+  Eigen::Vector3d dir = start_direction;
+  int last_geometry = start.last_geometry, last_triangle = start.last_triangle;
+  int depth = start.depth;
+  int interface_terms = 0;  // forks of the sampler for the dentin interface term
   int volume_vertices = 0;  // for the albedo-power tally
   const bool fixed = options.fixed_proposal;
   // Scores of the path so far (S_k) and of the current light connection (s_k^NEE).
@@ -499,7 +584,14 @@ Rgb VolumePathTracer::TracePath(const Eigen::Vector3d& camera_origin,
     }
     if (info.kind == SurfaceKind::kDentin) {
       // Index-matched: the medium changes, nothing else; its position moves with c.
-      if (path) ScoreDentinCrossing(hit, dir, region, next, *layout, path);
+      if (path) {
+        ScoreDentinCrossing(hit, dir, region, next, *layout, path);
+        if (sink->dentin_interface_term) {
+          PathSampler fork = sampler->Fork(interface_terms++);
+          DepositDentinInterfaceTerm(hit, dir, region, next, state, next_state, mis_weight(),
+                                     depth, light, options, &fork, rays, *layout, sink);
+        }
+      }
       state = next_state;
       continue;
     }
@@ -711,6 +803,7 @@ void VolumePathTracer::RenderGradient(int camera_index, int light_index,
     const Rgb& w = adjoint[size_t(y) * camera.width + x];
     if ((w == 0).all()) return;  // nothing to differentiate: skip the pixel's paths
     GradientSink sink;
+    sink.dentin_interface_term = gradient_options.dentin_interface_term;
     sink.adjoint = w / options.spp;
     sink.accumulator = &accumulators.local();
     const uint64_t key = PixelKey(camera_index, light_index, x, y, camera.width);
@@ -762,6 +855,7 @@ Eigen::MatrixXd VolumePathTracer::RenderJacobian(int camera_index, int light_ind
     Eigen::Matrix<double, 3, Eigen::Dynamic> rows =
         Eigen::Matrix<double, 3, Eigen::Dynamic>::Zero(3, layout.size());
     GradientSink sink;
+    sink.dentin_interface_term = gradient_options.dentin_interface_term;
     sink.rows = &rows;
     const uint64_t key = PixelKey(camera_index, light_index, x, y, camera.width);
     TracePixel(pinhole, light, options, pass, key, x, y, rays, &sink, &layout, nullptr);

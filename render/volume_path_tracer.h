@@ -56,6 +56,9 @@ struct GradientPassOptions {
   // Use the image pass's random numbers (a biased gradient: for the bias test, and for
   // derivative tests of one fixed-seed estimator). Default: an independent stream.
   bool reuse_image_samples = false;
+  // The dentin interface term (ARCHITECTURE.md §5): σs jumps at D, so moving D changes the
+  // medium of the scattering vertices it sweeps past. Off only to measure the bias it removes.
+  bool dentin_interface_term = true;
 };
 
 class VolumePathTracer : public Renderer {
@@ -127,6 +130,34 @@ class VolumePathTracer : public Renderer {
                  const RenderOptions& options, SamplingPass pass, uint64_t key, int x, int y,
                  uint64_t* rays, GradientSink* sink, const ParameterLayout* layout,
                  AlbedoPowerTally* tally) const;
+
+  // Where a path starts: the camera (in air, depth 0) or, for the continuation of the dentin
+  // interface term, a point on D inside the media the continuation's direction enters.
+  struct PathStart {
+    MediumState state;
+    int last_geometry = -1, last_triangle = -1;
+    int depth = 0;  // scattering vertices already on the path (max_depth counts from here)
+  };
+  Rgb TraceFrom(const Eigen::Vector3d& origin, const Eigen::Vector3d& direction,
+                const PathStart& start, const PointLight& light, const RenderOptions& options,
+                PathSampler* sampler, uint64_t* rays, GradientSink* sink,
+                const ParameterLayout* layout, AlbedoPowerTally* tally) const;
+  // The dentin interface term of a path crossing D at `hit` (ARCHITECTURE.md §5, route b):
+  // deposits W (σs,exited − σs,entered) L_s(x_b) ∂t_b/∂c_k, with W = `prefix` the path's
+  // weight at the crossing and L_s the in-scattered radiance at a virtual vertex on D, estimated
+  // by next-event estimation and one continuation path drawn from `sampler` (independent of
+  // the main path).
+  void DepositDentinInterfaceTerm(const SurfaceHit& hit, const Eigen::Vector3d& dir,
+                                  const Region& exited, const Region& entered,
+                                  const MediumState& before, const MediumState& after,
+                                  const Rgb& prefix, int depth, const PointLight& light,
+                                  const RenderOptions& options, PathSampler* sampler,
+                                  uint64_t* rays, const ParameterLayout& layout,
+                                  GradientSink* sink) const;
+  // ∂t_b/∂c_k of a ray crossing D at `hit` (moving D's vertices by ΔB_k moves the hit);
+  // false when the tooth has no modes or the ray grazes D.
+  bool DentinCrossingRates(const SurfaceHit& hit, const Eigen::Vector3d& dir,
+                           Eigen::Vector3d* dt_dc) const;
 
   Rgb SigmaT(const Region& region) const;
   const Surface& BoundarySurface(int geometry) const;

@@ -65,7 +65,9 @@ class Stopwatch {
 // frames the sphere. Three dentin modes stretch the dentin by 50% along x, y or z at c_k = 1.
 // With `equal_extinction` the dentin has the enamel's σt and a different albedo and phase: then
 // moving the dentin changes only the sigmoid blend (ARCHITECTURE.md §7, scene 2).
-Scene SphereToothScene(bool equal_extinction, int width, int height) {
+// With `gums`, a gum sphere (its own scattering medium and boundary) overlaps the tooth's lower
+// side, in view of the camera and on the light's side.
+Scene SphereToothScene(bool equal_extinction, int width, int height, bool gums = false) {
   Scene scene;
   scene.render.seed = 1;
   scene.cameras.push_back(
@@ -94,6 +96,14 @@ Scene SphereToothScene(bool equal_extinction, int width, int height) {
   backdrop.mesh = MakeBox({-15, -15, -12}, {15, 15, -10});
   backdrop.albedo = Rgb(0.5, 0.6, 0.7);
   scene.diffuse.push_back(backdrop);
+  if (gums) {
+    Gums g;
+    g.name = "g";
+    g.mesh = testing::MakeSphere(Eigen::Vector3d(0, -3.2, 0), 1.8, 2);
+    g.medium = MakeMedium(Rgb(0.8, 1.2, 1.6), Rgb(0.95, 0.8, 0.75), 0.5, -0.2, 0.9);
+    g.surface.absorption = Rgb(0.95, 0.9, 0.9);
+    scene.gums.push_back(g);
+  }
   return scene;
 }
 
@@ -137,9 +147,9 @@ struct DerivativeCheck {
 };
 
 // Analytic gradients of the image mean (adjoint 1/(3N) on every pixel and channel), one per seed.
-std::vector<std::vector<double>> AnalyticGradients(const VolumePathTracer& tracer,
-                                                   const ParameterLayout& layout, int seeds,
-                                                   uint64_t first_seed, int spp) {
+std::vector<std::vector<double>> AnalyticGradients(
+    const VolumePathTracer& tracer, const ParameterLayout& layout, int seeds, uint64_t first_seed,
+    int spp, const GradientPassOptions& gradient_options = GradientPassOptions()) {
   const Camera& camera = tracer.scene().cameras[0];
   const int n = camera.width * camera.height;
   const std::vector<Rgb> adjoint(n, Rgb::Constant(1.0 / (3.0 * n)));
@@ -150,7 +160,7 @@ std::vector<std::vector<double>> AnalyticGradients(const VolumePathTracer& trace
   for (int k = 0; k < seeds; ++k) {
     options.seed = first_seed + k;
     std::vector<double> g(layout.size(), 0.0);
-    tracer.RenderGradient(0, 0, adjoint, layout, options, GradientPassOptions(), &g);
+    tracer.RenderGradient(0, 0, adjoint, layout, options, gradient_options, &g);
     gradients.push_back(g);
   }
   return gradients;
@@ -201,14 +211,16 @@ void Report(const std::string& name, const DerivativeCheck& r) {
   std::printf("\n");
 }
 
-// |G − FD| < 4 sqrt(SE_G² + SE_FD²), and that tolerance is tight enough to mean something.
-void ExpectAgreement(const std::string& name, const DerivativeCheck& r) {
+// |G − FD| < 3 sqrt(SE_G² + SE_FD²), and that tolerance is tight enough to mean something: a
+// relative bias of `resolved` would lie beyond it (3 SE < resolved |FD|).
+void ExpectAgreement(const std::string& name, const DerivativeCheck& r, double resolved = 0.3) {
   Report(name, r);
-  EXPECT_LT(std::abs(r.z), 4.0) << name << ": G " << r.analytic.mean << " ± " << r.analytic.se
+  EXPECT_LT(std::abs(r.z), 3.0) << name << ": G " << r.analytic.mean << " ± " << r.analytic.se
                                 << ", FD " << r.finite_difference.mean << " ± "
                                 << r.finite_difference.se << ", z " << r.z;
-  EXPECT_LT(r.combined_se, 0.1 * std::abs(r.analytic.mean))
-      << name << ": the standard error is too large for the check to be meaningful";
+  EXPECT_LT(3 * r.combined_se, resolved * std::abs(r.finite_difference.mean))
+      << name << ": the standard error is too large to resolve a bias of " << 100 * resolved
+      << " %";
   // The central difference's truncation error, ≈ (4/3)(FD(h/2) − FD(h)), must be small next to
   // the statistical tolerance (it is not part of it).
   if (r.half_step_change.se > 0) {
@@ -217,9 +229,14 @@ void ExpectAgreement(const std::string& name, const DerivativeCheck& r) {
   }
 }
 
-TEST(GradientStatisticsTest, NormalSamplingMatchesFiniteDifferences) {
+// Every parameter group on a scene where boundary terms would exist (both media scatter with
+// high albedo, σt,e ≠ σt,d; gums overlap the tooth): the mean analytic derivative of the image
+// mean over independent seeds against central differences of the expected image mean, within 3
+// combined standard errors. The dentin weights, whose estimator has a boundary term, have their
+// own test below with the statistics to resolve a 10 % bias.
+TEST(GradientStatisticsTest, EveryParameterGroupMatchesExpectedFiniteDifferences) {
   const Stopwatch watch;
-  Scene scene = SphereToothScene(/*equal_extinction=*/false, 12, 12);
+  Scene scene = SphereToothScene(/*equal_extinction=*/false, 12, 12, /*gums=*/true);
   VolumePathTracer tracer(scene);
   const ParameterLayout layout = LayoutOf(scene);
   const std::vector<double> x0 = PackParameters(scene, layout);
@@ -230,20 +247,35 @@ TEST(GradientStatisticsTest, NormalSamplingMatchesFiniteDifferences) {
   const int sigma_e = layout.ToothMedium(0, false, P::kSigmaT) + 0;
   const int albedo_e = layout.ToothMedium(0, false, P::kAlbedo) + 1;
   const int sigma_d = layout.ToothMedium(0, true, P::kSigmaT) + 2;
+  const int albedo_d = layout.ToothMedium(0, true, P::kAlbedo) + 0;
+  const int beta_e = layout.ToothMedium(0, false, P::kBeta) + 1;
   const int g1_e = layout.ToothMedium(0, false, P::kG1) + 0;
+  const int g2_e = layout.ToothMedium(0, false, P::kG2) + 2;
   const int absorption = layout.ToothAbsorption(0) + 0;
+  const int gums_sigma = layout.GumsMedium(0, P::kSigmaT) + 1;
+  const int gums_albedo = layout.GumsMedium(0, P::kAlbedo) + 0;
+  const int gums_g1 = layout.GumsMedium(0, P::kG1) + 2;
+  const int gums_absorption = layout.GumsAbsorption(0) + 1;
   const int backdrop = layout.DiffuseAlbedo(0) + 1;
   auto step = [&](int i, double relative) { return relative * std::abs(x0[i]); };
   // Normal-sampling finite differences where the normal sampler's paths barely move (albedos,
-  // absorption: only Russian roulette decisions change) and for g1, where they beat the
+  // absorption: only Russian roulette decisions change) and for β and g, where they beat the
   // fixed-proposal estimator's isotropic directions; for g1's 5% step the truncation error,
-  // measured with fixed-proposal FD(h/2) − FD(h), is ~0.5%, a tenth of the tolerance.
+  // measured with fixed-proposal FD(h/2) − FD(h), is ~0.5%, a tenth of the tolerance. The
+  // weaker phase parameters (enamel g2: lobe weight 0.2; the gums' g1) take steps of 0.15.
   const DerivativeCase cases[] = {
       {sigma_e, step(sigma_e, 0.02), true, 32, 24},
       {albedo_e, step(albedo_e, 0.02), false, 32, 4},
       {sigma_d, step(sigma_d, 0.02), true, 32, 32},
+      {albedo_d, step(albedo_d, 0.02), false, 32, 8},
+      {beta_e, 0.05, false, 32, 32},
       {g1_e, step(g1_e, 0.05), false, 32, 24},
+      {g2_e, 0.15, false, 32, 192},
       {absorption, step(absorption, 0.02), false, 32, 2},
+      {gums_sigma, step(gums_sigma, 0.02), true, 32, 32},
+      {gums_albedo, step(gums_albedo, 0.02), false, 32, 4},
+      {gums_g1, 0.15, false, 32, 48},
+      {gums_absorption, step(gums_absorption, 0.02), false, 32, 4},
       {backdrop, step(backdrop, 0.02), false, 32, 2},
   };
   for (const DerivativeCase& c : cases) {
@@ -263,19 +295,47 @@ TEST(GradientStatisticsTest, DentinWeightsMatchFiniteDifferencesWhereOnlyTheBlen
   ExpectAgreement(layout.name(index), CheckDerivative({index, 0.02, true, 32, 48}, analytic, layout,
                                                       &scene, &tracer, 5000, 3));
 
-  // Where σt,e ≠ σt,d the analytic derivative leaves out the jump of σt at vertices that D moves
-  // past (ARCHITECTURE.md §5): a bias by design. Shown, not asserted.
-  Scene jump_scene = SphereToothScene(/*equal_extinction=*/false, 12, 12);
-  VolumePathTracer jump_tracer(jump_scene);
-  const auto jump_analytic = AnalyticGradients(jump_tracer, layout, 16, 100, 16);
-  const DerivativeCheck jump = CheckDerivative({index, 0.02, true, 16, 32}, jump_analytic, layout,
-                                               &jump_scene, &jump_tracer, 5000, 0);
-  std::printf("where σt,e != σt,d (σt jump not differentiated, not asserted): ");
-  Report(layout.name(index), jump);
-  std::printf("  known bias G - FD = %+.3g ± %.2g (%.0f%% of FD)\n",
-              jump.analytic.mean - jump.finite_difference.mean, jump.combined_se,
-              100 * (jump.analytic.mean - jump.finite_difference.mean) /
-                  std::abs(jump.finite_difference.mean));
+  std::printf("total %.2f s\n", watch.Seconds());
+}
+
+// Where σt,e ≠ σt,d and both media scatter, σs jumps at D and moving D changes the medium of the
+// vertices it sweeps past: the interface term (ARCHITECTURE.md §5). A fixed-seed finite
+// difference cannot see it (§7), so this compares expectations: the mean analytic derivative of
+// the image mean over independent seeds against central differences of the expected image mean
+// (fixed-proposal renders, one common seed per ± pair; a step of 0.3, large enough that the rare
+// swept vertices average out, small enough that FD(h/2) − FD(h) is within its noise). The
+// statistics resolve a 10 % bias in each weight; without the interface term the derivative is
+// 2.4x the expected one, and the check must say so.
+TEST(GradientStatisticsTest, DentinWeightsMatchExpectedFiniteDifferencesAcrossTheSigmaTJump) {
+  const Stopwatch watch;
+  constexpr int kSeeds = 160, kSpp = 16;        // analytic: 160 x 16 spp x 576 pixels
+  constexpr int kPairs = 256, kPairSpp = 32;    // finite differences
+  constexpr int kHalfStepPairs = 16;
+  constexpr double kStep = 0.3;
+  Scene scene = SphereToothScene(/*equal_extinction=*/false, 24, 24);  // 4 tiles: 2 threads
+  VolumePathTracer tracer(scene);
+  const ParameterLayout layout = LayoutOf(scene);
+  const auto analytic = AnalyticGradients(tracer, layout, kSeeds, 100, kSpp);
+  GradientPassOptions without;
+  without.dentin_interface_term = false;
+  const auto analytic_without = AnalyticGradients(tracer, layout, kSeeds, 100, kSpp, without);
+  std::printf("analytic passes %.2f s\n", watch.Seconds());
+  for (int k = 0; k < 3; ++k) {
+    const int index = layout.ToothDentinWeights(0) + k;
+    const DerivativeCheck with = CheckDerivative({index, kStep, true, kPairs, kPairSpp}, analytic,
+                                                 layout, &scene, &tracer, 5000, kHalfStepPairs);
+    ExpectAgreement(layout.name(index), with, /*resolved=*/0.1);
+    DerivativeCheck omitted = with;
+    std::vector<double> g;
+    for (const std::vector<double>& gk : analytic_without) g.push_back(gk[index]);
+    omitted.analytic = Summarize(g);
+    omitted.combined_se = std::hypot(omitted.analytic.se, omitted.finite_difference.se);
+    omitted.z = (omitted.analytic.mean - omitted.finite_difference.mean) / omitted.combined_se;
+    std::printf("  without the interface term: ");
+    Report(layout.name(index), omitted);
+    EXPECT_GT(std::abs(omitted.z), 3.0)
+        << layout.name(index) << ": the check cannot see the bias of the omitted interface term";
+  }
   std::printf("total %.2f s\n", watch.Seconds());
 }
 
