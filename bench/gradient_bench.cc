@@ -30,16 +30,18 @@ void SceneThreadArgs(benchmark::internal::Benchmark* b) {
 // replaced by a constant: every pixel active, no dependence on C).
 class GradientPass {
  public:
-  GradientPass(const BenchScene& s, int threads)
+  GradientPass(const BenchScene& s, int threads,
+               const GradientPassOptions& gradient_options = GradientPassOptions())
       : s_(s),
         options_(BenchOptions(threads)),
+        gradient_options_(gradient_options),
         adjoint_(size_t(s.scene.cameras[0].width) * s.scene.cameras[0].height,
                  Rgb::Constant(1.0 / (3.0 * s.scene.cameras[0].width * s.scene.cameras[0].height))),
         gradient_(s.layout.size(), 0.0) {}
   RenderStats operator()() {
     std::fill(gradient_.begin(), gradient_.end(), 0.0);
     RenderStats stats;
-    s_.tracer->RenderGradient(0, 0, adjoint_, s_.layout, options_, GradientPassOptions(),
+    s_.tracer->RenderGradient(0, 0, adjoint_, s_.layout, options_, gradient_options_,
                               &gradient_, &stats);
     benchmark::DoNotOptimize(gradient_.data());
     return stats;
@@ -48,6 +50,7 @@ class GradientPass {
  private:
   const BenchScene& s_;
   const RenderOptions options_;
+  const GradientPassOptions gradient_options_;
   const std::vector<Rgb> adjoint_;
   std::vector<double> gradient_;
 };
@@ -64,6 +67,21 @@ void BM_GradientPass(benchmark::State& state) {
   RunPass(state, ResultKey{"gradient", teeth, threads}, teeth, threads, pass);
 }
 BENCHMARK(BM_GradientPass)->Apply(SceneThreadArgs)->UseRealTime()->Unit(benchmark::kMillisecond);
+
+// The same pass without the dentin interface term (the biased estimator before issue 13): what
+// the term costs.
+void BM_GradientPassWithoutInterfaceTerm(benchmark::State& state) {
+  const int teeth = static_cast<int>(state.range(0));
+  const int threads = static_cast<int>(state.range(1));
+  GradientPassOptions without;
+  without.dentin_interface_term = false;
+  GradientPass pass(GetScene(teeth), threads, without);
+  RunPass(state, ResultKey{"gradient_without_interface", teeth, threads}, teeth, threads, pass);
+}
+BENCHMARK(BM_GradientPassWithoutInterfaceTerm)
+    ->Apply(SceneThreadArgs)
+    ->UseRealTime()
+    ->Unit(benchmark::kMillisecond);
 
 void TextureArgs(benchmark::internal::Benchmark* b) {
   for (int threads : ThreadCounts()) {
@@ -115,6 +133,95 @@ std::string Ratio(double a, double b, const char* format = "%.3f") {
   return text;
 }
 
+// Efficiency of the dentin-weight derivative against the continuation probability of the
+// interface term (GradientPassOptions::interface_continuation_probability = P/100): per
+// invocation, gradient passes of the incisor with 8 independent seeds; the sample variance of
+// each dentin weight's derivative times the wall time per pass (lower is better: the variance a
+// second of passes leaves). P = 0 is the pass without the interface term (biased: for the cost).
+struct EfficiencyEntry {
+  double seconds_per_pass = 0;
+  Eigen::Vector3d variance = Eigen::Vector3d::Zero();
+};
+std::map<int, std::vector<EfficiencyEntry>>& EfficiencyResults() {
+  static std::map<int, std::vector<EfficiencyEntry>> results;
+  return results;
+}
+
+void BM_DentinWeightEfficiency(benchmark::State& state) {
+  const int percent = static_cast<int>(state.range(0));
+  const BenchScene& s = GetScene(1);
+  GradientPassOptions gradient_options;
+  gradient_options.dentin_interface_term = percent > 0;
+  gradient_options.interface_continuation_probability = percent / 100.0;
+  RenderOptions options = BenchOptions(AllThreads());
+  const Camera& camera = s.scene.cameras[0];
+  const size_t n = size_t(camera.width) * camera.height;
+  const std::vector<Rgb> adjoint(n, Rgb::Constant(1.0 / (3.0 * n)));
+  const int first = s.layout.ToothDentinWeights(0);
+  constexpr int kSeeds = 8;
+  EfficiencyEntry entry;
+  Eigen::Vector3d sum = Eigen::Vector3d::Zero(), sum2 = Eigen::Vector3d::Zero();
+  int passes = 0;
+  uint64_t seed = 1;
+  for (auto _ : state) {
+    for (int k = 0; k < kSeeds; ++k) {
+      options.seed = seed++;
+      std::vector<double> g(s.layout.size(), 0.0);
+      RenderStats stats;
+      s.tracer->RenderGradient(0, 0, adjoint, s.layout, options, gradient_options, &g, &stats);
+      const Eigen::Vector3d w(g[first], g[first + 1], g[first + 2]);
+      sum += w;
+      sum2 += w.cwiseProduct(w);
+      entry.seconds_per_pass += stats.seconds;
+      ++passes;
+    }
+  }
+  entry.seconds_per_pass /= passes;
+  entry.variance = (sum2 - sum.cwiseProduct(sum) / passes) / (passes - 1);
+  EfficiencyResults()[percent].push_back(entry);
+  state.counters["ms/pass"] = entry.seconds_per_pass * 1e3;
+  state.counters["var_x_s"] = entry.variance.mean() * entry.seconds_per_pass;
+}
+BENCHMARK(BM_DentinWeightEfficiency)
+    ->Arg(100)
+    ->Arg(50)
+    ->Arg(25)
+    ->Arg(10)
+    ->Arg(0)
+    ->Iterations(4)
+    ->UseRealTime()
+    ->Unit(benchmark::kMillisecond);
+
+void PrintEfficiency() {
+  if (EfficiencyResults().empty()) return;
+  std::printf(
+      "\nDentin-weight derivative vs the interface term's continuation probability P (incisor, "
+      "%dx%d, %d spp, every core; sample variances over all seeds of all invocations' passes,\n"
+      "var x s = variance x wall seconds per pass, lower is better; relative to P = 100; P = 0: "
+      "no interface term, biased)\n%5s %9s %12s %12s %12s %12s\n",
+      kWidth, kHeight, kSpp, "P", "ms/pass", "sd w0", "sd w1", "sd w2", "var x s rel.");
+  auto pooled = [](const std::vector<EfficiencyEntry>& v) {
+    EfficiencyEntry e;
+    for (const EfficiencyEntry& x : v) {
+      e.seconds_per_pass += x.seconds_per_pass / v.size();
+      e.variance += x.variance / v.size();
+    }
+    return e;
+  };
+  const auto base = EfficiencyResults().find(100);
+  const EfficiencyEntry b = base != EfficiencyResults().end() ? pooled(base->second)
+                                                              : EfficiencyEntry();
+  for (auto it = EfficiencyResults().rbegin(); it != EfficiencyResults().rend(); ++it) {
+    const EfficiencyEntry e = pooled(it->second);
+    const double rel = b.seconds_per_pass > 0 ? (e.variance.mean() * e.seconds_per_pass) /
+                                                     (b.variance.mean() * b.seconds_per_pass)
+                                               : 0;
+    std::printf("%5d %9.1f %12.3g %12.3g %12.3g %12.3f\n", it->first, e.seconds_per_pass * 1e3,
+                std::sqrt(e.variance[0]), std::sqrt(e.variance[1]), std::sqrt(e.variance[2]),
+                rel);
+  }
+}
+
 double PassMs(const PassTotals& p, const RawBatch&) { return p.SecondsPerPass() * 1e3; }
 double PassCpuMs(const PassTotals& p, const RawBatch&) { return p.cpu_seconds / p.calls * 1e3; }
 
@@ -125,20 +232,21 @@ void PrintSummary() {
       "path and per Embree query of ours (gradient pass); embree_ns/ray: raw rtcIntersect1, CPU "
       "time\n",
       kWidth, kHeight, kSpp);
-  std::printf("%-5s %7s %3s %9s %11s %8s %12s %15s %8s %9s %10s %9s %11s %13s\n", "teeth",
+  std::printf("%-9s %-5s %7s %3s %9s %11s %8s %12s %15s %8s %9s %10s %9s %11s %13s\n",
+              "interface", "teeth",
               "threads", "n", "image_ms", "gradient_ms", "grad/img", "image_cpu_ms",
               "gradient_cpu_ms", "grad/img", "Mpaths/s", "rays/path", "us/path", "grad_ns/ray",
               "embree_ns/ray");
   for (const auto& [key, g] : Results()) {
     const auto& [kind, teeth, threads] = key;
-    if (kind != "gradient") continue;
+    if (kind != "gradient" && kind != "gradient_without_interface") continue;
     const auto it = Results().find(ResultKey{"image", teeth, threads});
     const Result image = it != Results().end() ? it->second : Result();
     const double image_ms = image.MedianOf(PassMs), image_cpu_ms = image.MedianOf(PassCpuMs);
     const double grad_ms = g.MedianOf(PassMs), grad_cpu_ms = g.MedianOf(PassCpuMs);
     std::printf(
-        "%-5d %7d %3d %9s %11.1f %8s %12s %15.1f %8s %9.4f %10.2f %9.2f %11.1f %13.1f\n", teeth,
-        threads, g.invocations(), Ratio(image_ms, 1, "%.1f").c_str(), grad_ms,
+        "%-9s %-5d %7d %3d %9s %11.1f %8s %12s %15.1f %8s %9.4f %10.2f %9.2f %11.1f %13.1f\n",
+        kind == "gradient" ? "with" : "without", teeth, threads, g.invocations(), Ratio(image_ms, 1, "%.1f").c_str(), grad_ms,
         Ratio(grad_ms, image_ms).c_str(), Ratio(image_cpu_ms, 1, "%.1f").c_str(), grad_cpu_ms,
         Ratio(grad_cpu_ms, image_cpu_ms).c_str(),
         g.MedianOf([](const PassTotals& p, const RawBatch&) { return p.MpathsPerSecond(); }),
@@ -183,6 +291,7 @@ int main(int argc, char** argv) {
   if (benchmark::ReportUnrecognizedArguments(argc, argv)) return 1;
   benchmark::RunSpecifiedBenchmarks();
   ivory::bench::PrintSummary();
+  ivory::bench::PrintEfficiency();
   benchmark::Shutdown();
   return 0;
 }

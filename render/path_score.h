@@ -86,6 +86,7 @@ struct GradientSink {
   Eigen::Matrix<double, 3, Eigen::Dynamic>* rows = nullptr;
   // Estimate the dentin interface term at every crossing of D (GradientPassOptions).
   bool dentin_interface_term = true;
+  double interface_continuation_probability = 1;
 
   void Deposit(const Rgb& contribution, const PathScore& score) {
     for (const ScoreEntry& e : score.entries()) {

@@ -248,8 +248,10 @@ void VolumePathTracer::DepositDentinInterfaceTerm(
                   ShadowTransmittance(hit.position, wl, r, state_towards(wl), rays, hit.geometry,
                                       hit.triangle) *
                   light.intensity / (r * r);
-  // ... plus one continuation path, its direction from the channel mixture of the phase.
-  if (depth + 1 < options.max_depth) {
+  // ... plus one continuation path, its direction from the channel mixture of the phase, traced
+  // with probability p (weight 1/p: unbiased).
+  const double p_continue = sink->interface_continuation_probability;
+  if (depth + 1 < options.max_depth && p_continue > 0 && sampler->Next() < p_continue) {
     Eigen::Vector3d next_dir;
     Rgb direction_weight;
     const double u0 = sampler->Next(), u1 = sampler->Next();
@@ -267,8 +269,9 @@ void VolumePathTracer::DepositDentinInterfaceTerm(
     start.last_geometry = hit.geometry;
     start.last_triangle = hit.triangle;
     start.depth = depth + 1;
-    in_scattered += direction_weight * TraceFrom(hit.position, next_dir, start, light, options,
-                                                 sampler, rays, nullptr, nullptr, nullptr);
+    in_scattered += direction_weight / p_continue *
+                    TraceFrom(hit.position, next_dir, start, light, options, sampler, rays,
+                              nullptr, nullptr, nullptr);
   }
   PathScore rates;
   const int modes = embree_.blend_shape(tooth).num_modes();
@@ -804,6 +807,8 @@ void VolumePathTracer::RenderGradient(int camera_index, int light_index,
     if ((w == 0).all()) return;  // nothing to differentiate: skip the pixel's paths
     GradientSink sink;
     sink.dentin_interface_term = gradient_options.dentin_interface_term;
+    sink.interface_continuation_probability =
+        gradient_options.interface_continuation_probability;
     sink.adjoint = w / options.spp;
     sink.accumulator = &accumulators.local();
     const uint64_t key = PixelKey(camera_index, light_index, x, y, camera.width);
@@ -856,6 +861,8 @@ Eigen::MatrixXd VolumePathTracer::RenderJacobian(int camera_index, int light_ind
         Eigen::Matrix<double, 3, Eigen::Dynamic>::Zero(3, layout.size());
     GradientSink sink;
     sink.dentin_interface_term = gradient_options.dentin_interface_term;
+    sink.interface_continuation_probability =
+        gradient_options.interface_continuation_probability;
     sink.rows = &rows;
     const uint64_t key = PixelKey(camera_index, light_index, x, y, camera.width);
     TracePixel(pinhole, light, options, pass, key, x, y, rays, &sink, &layout, nullptr);

@@ -59,6 +59,11 @@ struct GradientPassOptions {
   // The dentin interface term (ARCHITECTURE.md §5): σs jumps at D, so moving D changes the
   // medium of the scattering vertices it sweeps past. Off only to measure the bias it removes.
   bool dentin_interface_term = true;
+  // The term's continuation path (its in-scattered radiance beyond next-event estimation) is
+  // traced with this probability and weighted by its inverse. Below 1 the pass is cheaper but
+  // the dentin-weight derivative's variance per second is worse (bench/gradient_bench,
+  // BM_DentinWeightEfficiency: 1.6x at 0.5, 3.6x at 0.25), so 1 is the default.
+  double interface_continuation_probability = 1;
 };
 
 class VolumePathTracer : public Renderer {

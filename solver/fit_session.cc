@@ -96,44 +96,21 @@ void FitSession::AppendRow(int stage, double train_loss, double holdout_loss,
 }
 
 bool FitSession::WriteConvergenceCsv(std::string* error) const {
-  std::ostringstream out;
-  out.precision(17);
   const ParameterLayout& layout = evaluator_->layout();
-  out << "iteration,seconds,stage,train_loss,holdout_loss";
-  for (int i = 0; i < layout.size(); ++i) out << "," << layout.name(i);
-  out << "\n";
-  for (const ConvergenceRow& r : rows_) {
-    out << r.iteration << "," << r.seconds << "," << r.stage << "," << r.train_loss << ",";
-    if (std::isfinite(r.holdout_loss)) out << r.holdout_loss;
-    for (double v : r.physical) out << "," << v;
-    out << "\n";
-  }
-  return WriteFileAtomic(options_.out_dir + "/convergence.csv", out.str(), error);
+  std::vector<std::string> names;
+  for (int i = 0; i < layout.size(); ++i) names.push_back(layout.name(i));
+  return WriteFileAtomic(options_.out_dir + "/convergence.csv", FormatConvergenceCsv(names, rows_),
+                         error);
 }
 
 bool FitSession::LoadConvergenceCsv(std::string* error) {
-  std::ifstream in(options_.out_dir + "/convergence.csv");
+  const std::string path = options_.out_dir + "/convergence.csv";
+  std::ifstream in(path, std::ios::binary);
   if (!in) return true;  // nothing logged yet
-  std::string line;
-  std::getline(in, line);  // header
-  while (std::getline(in, line)) {
-    std::stringstream ss(line);
-    std::string cell;
-    std::vector<std::string> cells;
-    while (std::getline(ss, cell, ',')) cells.push_back(cell);
-    if (line.back() == ',') cells.push_back("");
-    if (cells.size() < 5) continue;
-    ConvergenceRow r;
-    r.iteration = std::stoi(cells[0]);
-    if (r.iteration >= state_.iteration) break;  // logged after the checkpoint: redone
-    r.seconds = std::stod(cells[1]);
-    r.stage = std::stoi(cells[2]);
-    r.train_loss = std::stod(cells[3]);
-    r.holdout_loss = cells[4].empty() ? kNaN : std::stod(cells[4]);
-    for (size_t i = 5; i < cells.size(); ++i) r.physical.push_back(std::stod(cells[i]));
-    rows_.push_back(std::move(r));
-  }
-  return true;
+  std::stringstream text;
+  text << in.rdbuf();
+  return ParseConvergenceCsv(text.str(), path, state_.iteration, evaluator_->layout().size(),
+                             &rows_, error);
 }
 
 bool FitSession::Checkpoint(std::string* error) {

@@ -12,6 +12,7 @@
 #include "render/progress_bar.h"
 #include "solver/adam_minimizer.h"
 #include "solver/checkpoint.h"
+#include "solver/convergence_log.h"
 #include "solver/gauss_newton_minimizer.h"
 #include "solver/photo_problem.h"
 #include "solver/scene_evaluator.h"
@@ -52,15 +53,6 @@ struct FitOptions {
   // (and checkpoint) the average of the tail so far instead of the last iterate. For runs cut
   // by a time budget (the recovery study); such a checkpoint does not resume bit for bit.
   bool average_on_stop = false;
-};
-
-struct ConvergenceRow {
-  int iteration = 0;
-  double seconds = 0;
-  int stage = 0;
-  double train_loss = 0;
-  double holdout_loss = 0;  // NaN when not evaluated
-  std::vector<double> physical;
 };
 
 // Set by the SIGINT/SIGTERM handler that InstallStopHandlers() installs; the session

@@ -55,14 +55,17 @@ Eigen::MatrixXd GaussNewtonMinimizer::HessianInU(const GaussNewtonState& state) 
   return d.asDiagonal() * a * d.asDiagonal();
 }
 
-Eigen::MatrixXd GaussNewtonMinimizer::RegularisedInverse(const Eigen::MatrixXd& h,
-                                                         double min_relative_eigenvalue) {
+bool GaussNewtonMinimizer::RegularisedInverse(const Eigen::MatrixXd& h,
+                                              double min_relative_eigenvalue,
+                                              Eigen::MatrixXd* inverse) {
   const Eigen::SelfAdjointEigenSolver<Eigen::MatrixXd> eig(0.5 * (h + h.transpose()));
+  if (eig.info() != Eigen::Success) return false;
   const double largest = eig.eigenvalues().maxCoeff();
-  CHECK(largest > 0) << "the Gauss-Newton matrix has no positive eigenvalue";
+  if (!(largest > 0) || !std::isfinite(largest)) return false;
   const double floor = min_relative_eigenvalue * largest;
-  const Eigen::VectorXd inverse = eig.eigenvalues().cwiseMax(floor).cwiseInverse();
-  return eig.eigenvectors() * inverse.asDiagonal() * eig.eigenvectors().transpose();
+  const Eigen::VectorXd d = eig.eigenvalues().cwiseMax(floor).cwiseInverse();
+  *inverse = eig.eigenvectors() * d.asDiagonal() * eig.eigenvectors().transpose();
+  return true;
 }
 
 void GaussNewtonMinimizer::Minimize(GaussNewtonState* state) {
@@ -117,9 +120,20 @@ void GaussNewtonMinimizer::Minimize(GaussNewtonState* state) {
       Eigen::VectorXd step = Eigen::VectorXd::Zero(n);
       if (!moving.empty()) {
         const Eigen::MatrixXd h = HessianInU(*state);
-        const Eigen::MatrixXd h_inverse =
-            RegularisedInverse(h(moving, moving), options_.min_relative_eigenvalue);
-        step(moving) = -options_.step_fraction * (h_inverse * g(moving));
+        Eigen::MatrixXd h_inverse;
+        if (RegularisedInverse(h(moving, moving), options_.min_relative_eigenvalue, &h_inverse)) {
+          step(moving) = -options_.step_fraction * (h_inverse * g(moving));
+        } else {
+          // No scale from the matrix: a steepest-descent step whose largest component is
+          // step_fraction x max_step.
+          const double largest = g(moving).cwiseAbs().maxCoeff();
+          if (largest > 0) {
+            step(moving) = -options_.step_fraction * options_.max_step / largest * g(moving);
+          }
+          info.gradient_fallback = true;
+          LOG_FIRST_N(WARNING, 3) << "Gauss-Newton iteration " << t
+                       << ": the matrix estimate has no positive eigenvalue; steepest-descent step";
+        }
       }
       // Component by component: a variable that starts on a transform's flat tail (a clear
       // surface layer at u = 5) asks for a huge step in u; scaling the whole step down to it

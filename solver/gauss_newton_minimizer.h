@@ -59,6 +59,9 @@ struct GaussNewtonIteration {
   double step_norm = 0;  // max |Δu| of the step taken
   bool clamped = false;  // a component of the step was clipped to max_step
   bool skipped = false;  // non-finite cost or gradient: no step taken
+  // The matrix estimate had no positive eigenvalue (a noisy estimate of a flat problem): the
+  // step was a scaled steepest-descent step instead, as Ceres falls back rather than aborts.
+  bool gradient_fallback = false;
 };
 
 class GaussNewtonMinimizer {
@@ -86,9 +89,10 @@ class GaussNewtonMinimizer {
 
   // The Gauss–Newton matrix in u at the current point: D A D.
   Eigen::MatrixXd HessianInU(const GaussNewtonState& state) const;
-  // The regularised inverse used for the steps (eigenvalues floored as the options say).
-  static Eigen::MatrixXd RegularisedInverse(const Eigen::MatrixXd& h,
-                                            double min_relative_eigenvalue);
+  // The regularised inverse used for the steps (eigenvalues floored as the options say); false
+  // when h has no positive eigenvalue (no scale to floor against).
+  static bool RegularisedInverse(const Eigen::MatrixXd& h, double min_relative_eigenvalue,
+                                 Eigen::MatrixXd* inverse);
 
  private:
   std::vector<double*> ActiveScalars() const;

@@ -460,10 +460,33 @@ TEST(GaussNewtonMinimizerTest, RegularisedInverseFloorsSmallAndNegativeEigenvalu
   // Eigenvalues 4, 1e-9, -2 in a rotated basis: the inverse has 1/4 and twice 1/(1e-4 * 4).
   const Eigen::Matrix3d q = Eigen::AngleAxisd(0.7, Eigen::Vector3d(1, 2, 3).normalized()).matrix();
   const Eigen::Matrix3d h = q * Eigen::Vector3d(4, 1e-9, -2).asDiagonal() * q.transpose();
-  const Eigen::MatrixXd inv = GaussNewtonMinimizer::RegularisedInverse(h, 1e-4);
+  Eigen::MatrixXd inv;
+  ASSERT_TRUE(GaussNewtonMinimizer::RegularisedInverse(h, 1e-4, &inv));
   const Eigen::Matrix3d expected =
       q * Eigen::Vector3d(0.25, 1 / 4e-4, 1 / 4e-4).asDiagonal() * q.transpose();
   EXPECT_LT((inv - expected).cwiseAbs().maxCoeff(), 1e-9 * expected.cwiseAbs().maxCoeff());
+  EXPECT_FALSE(GaussNewtonMinimizer::RegularisedInverse(-h * h, 1e-4, &inv));
+  EXPECT_FALSE(GaussNewtonMinimizer::RegularisedInverse(Eigen::Matrix3d::Zero(), 1e-4, &inv));
+}
+
+// A noisy matrix estimate with no positive eigenvalue used to abort the run (CHECK): the
+// minimiser now takes steepest-descent steps, says so, and still converges.
+TEST(GaussNewtonMinimizerTest, FallsBackToSteepestDescentWhenTheMatrixHasNoPositiveEigenvalue) {
+  NoisyQuadratic q;
+  GaussNewtonOptions options;
+  options.max_iterations = 200;
+  options.max_step = 0.2;
+  GaussNewtonMinimizer gn(&q.problem, {q.x.data()}, q.residuals, {true, true, true}, options);
+  gn.compute_information = [&] { return Eigen::MatrixXd(-q.Hessian()); };
+  int fallbacks = 0;
+  gn.after_step = [&](const GaussNewtonIteration& it, const GaussNewtonState&) {
+    fallbacks += it.gradient_fallback;
+    return true;
+  };
+  GaussNewtonState state;
+  gn.Minimize(&state);
+  EXPECT_EQ(fallbacks, 200);
+  for (int i = 0; i < 3; ++i) EXPECT_NEAR(q.x[i], q.a[i], 0.05) << i;
 }
 
 class LineSearchTest : public ::testing::TestWithParam<ceres::LineSearchDirectionType> {};

@@ -80,6 +80,7 @@ PhotoProblem::PhotoProblem(SceneEvaluator* evaluator, const std::vector<int>& tr
 
 std::vector<double*> PhotoProblem::SetFitGroups(const FitGroups& groups, bool phase_manifolds) {
   std::vector<double*> free;
+  evaluator_->set_dentin_interface_term(groups.shape);  // only the weights' derivatives need it
   const ParameterLayout& layout = evaluator_->layout();
   const auto& blocks = layout.blocks();
   for (size_t b = 0; b < blocks.size(); ++b) {

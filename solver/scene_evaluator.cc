@@ -84,6 +84,7 @@ PhotoEvaluation SceneEvaluator::EvaluatePhoto(int index, bool gradient, bool kee
     if (options_.gradient_spp > 0) grad_options.spp = options_.gradient_spp;
     GradientPassOptions gopts;
     gopts.reuse_image_samples = options_.reuse_image_samples;
+    gopts.dentin_interface_term = options_.dentin_interface_term;
     tracer_->RenderGradient(photo.camera_index, photo.light_index, adjoint, layout_,
                             grad_options, gopts, &physical, &result.gradient_stats);
     result.gradient_u = ChainToUnconstrained(physical, u_, layout_);

@@ -24,6 +24,10 @@ struct SceneEvaluatorOptions {
   int gradient_spp = 0;  // gradient pass samples per pixel; 0: render.spp
   // The gradient pass reuses the image pass's samples (biased; for tests only).
   bool reuse_image_samples = false;
+  // The dentin interface term of the gradient pass (GradientPassOptions). It only changes the
+  // dentin weights' derivatives and costs up to 2x the pass, so a fit that holds the shape turns
+  // it off (PhotoProblem::SetFitGroups).
+  bool dentin_interface_term = true;
 };
 
 struct PhotoEvaluation {
@@ -44,6 +48,7 @@ class SceneEvaluator {
   const VolumePathTracer& tracer() const { return *tracer_; }  // at the current parameters
   int num_photos() const { return static_cast<int>(scene_->images.size()); }
   const SceneEvaluatorOptions& options() const { return options_; }
+  void set_dentin_interface_term(bool on) { options_.dentin_interface_term = on; }
 
   // M: valid pixel-channels of the given photos (the normaliser of ρ).
   double CountValid(const std::vector<int>& photos) const;
