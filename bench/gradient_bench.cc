@@ -188,7 +188,7 @@ BENCHMARK(BM_DentinWeightEfficiency)
     ->Arg(25)
     ->Arg(10)
     ->Arg(0)
-    ->Iterations(4)
+    ->Iterations(8)
     ->UseRealTime()
     ->Unit(benchmark::kMillisecond);
 

@@ -69,7 +69,7 @@ class SceneParser {
       : r_(source), base_dir_(base_dir), options_(options) {}
 
   bool Parse(const Json& root, Scene* s) {
-    return ParseDescription(root, s) && CheckNames(*s) && ResolveImages(s) &&
+    return ParseDescription(root, s) && CheckNames(*s) && CheckMeshCount(*s) && ResolveImages(s) &&
            (!options_.load_meshes || LoadGeometry(s)) && (!options_.load_photos || LoadPhotos(s));
   }
 
@@ -347,6 +347,17 @@ class SceneParser {
   bool CheckNames(const Scene& s) {
     return Unique(s.cameras, "cameras") && Unique(s.lights, "lights") && Unique(s.teeth, "teeth") &&
            Unique(s.gums, "gums") && Unique(s.diffuse, "diffuse");
+  }
+
+  bool CheckMeshCount(const Scene& s) {
+    const size_t meshes = 2 * s.teeth.size() + s.gums.size() + s.diffuse.size();
+    if (meshes <= size_t(kMaxSceneMeshes)) return true;
+    return r_.Fail("diffuse", std::to_string(s.teeth.size()) + " teeth, " +
+                                  std::to_string(s.gums.size()) + " gums and " +
+                                  std::to_string(s.diffuse.size()) + " diffuse objects make " +
+                                  std::to_string(meshes) + " meshes; at most " +
+                                  std::to_string(kMaxSceneMeshes) +
+                                  " are supported (two per tooth)");
   }
 
   template <typename T>

@@ -104,6 +104,10 @@ struct Scene {
   int FindLight(const std::string& name) const;
 };
 
+// Meshes a scene may have in all (two per tooth, one per gums and diffuse object): the renderer
+// keeps the media a path is inside as a bit set of this size (render/medium_state.h).
+constexpr int kMaxSceneMeshes = 128;
+
 struct SceneLoadOptions {
   bool load_meshes = true;  // read and check every mesh
   bool load_photos = true;  // read and check every photo and mask (must exist)

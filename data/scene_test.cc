@@ -486,6 +486,30 @@ TEST_F(SceneTest, ProgrammaticSceneRoundTrips) {
   ExpectSceneEq(s, again);
 }
 
+// The renderer's medium bit sets hold 128 meshes; a scene with more must be refused on load,
+// not overrun them (issue 15).
+TEST_F(SceneTest, RejectsMoreMeshesThanTheRendererHolds) {
+  Json j = base_;
+  const size_t teeth = j["teeth"].size(), gums = j["gums"].size();
+  const Json first = j["diffuse"][0];
+  j["diffuse"] = Json::array();
+  for (size_t i = 0; 2 * teeth + gums + j["diffuse"].size() < size_t(kMaxSceneMeshes); ++i) {
+    Json d = first;
+    d["name"] = "d" + std::to_string(i);
+    j["diffuse"].push_back(d);
+  }
+  SceneLoadOptions no_files;
+  no_files.load_meshes = false;
+  no_files.load_photos = false;
+  EXPECT_EQ(LoadError(j, no_files), "") << "exactly the limit is fine";
+  Json more = first;
+  more["name"] = "one_too_many";
+  j["diffuse"].push_back(more);
+  const std::string e = LoadError(j, no_files);
+  EXPECT_NE(e.find("mutated.json"), std::string::npos) << e;
+  EXPECT_NE(e.find("129 meshes; at most 128"), std::string::npos) << e;
+}
+
 TEST_F(SceneTest, NeitherAbsorptionNorTextureMeansClear) {
   Json j = base_;
   j["teeth"][0]["surface"].erase("absorption");

@@ -48,6 +48,11 @@ bool DentinPointQueryCallback(RTCPointQueryFunctionArguments* args) {
 }  // namespace
 
 EmbreeScene::EmbreeScene(const Scene& scene) {
+  // MediumState and RegionResolver index fixed bit sets by geometry id: more meshes would write
+  // past them. LoadScene rejects such scenes; a scene built in code must respect it too.
+  CHECK_LE(2 * scene.teeth.size() + scene.gums.size() + scene.diffuse.size(),
+           size_t(kMaxSceneMeshes))
+      << "too many meshes for the renderer (LoadScene rejects such scenes)";
   // No "threads=N": Debian's Embree runs on TBB, and a thread count there becomes a process-wide
   // tbb::global_control that caps every arena of ours too (issue 12). Left unset, Embree shares
   // the process's TBB and our tile arenas decide the parallelism.

@@ -5,12 +5,13 @@
 
 #include <cstdint>
 
+#include "data/scene.h"
 #include "render/embree_scene.h"
 
 namespace ivory {
 
 // Up to kMaxGeometries geometries; the scene format's 14-tooth jaw uses about 31.
-constexpr int kMaxGeometries = 128;
+constexpr int kMaxGeometries = kMaxSceneMeshes;  // the scene loader enforces it
 
 enum class RegionKind : int { kAir, kEnamel, kDentin, kGums };
 

@@ -656,6 +656,13 @@ Rgb VolumePathTracer::TraceFrom(const Eigen::Vector3d& start_origin,
 // Passes over an image
 // ---------------------------------------------------------------------------------------------
 
+void VolumePathTracer::CheckIndices(int camera_index, int light_index) const {
+  CHECK(camera_index >= 0 && camera_index < static_cast<int>(scene_.cameras.size()))
+      << "camera index " << camera_index << " of " << scene_.cameras.size();
+  CHECK(light_index >= 0 && light_index < static_cast<int>(scene_.lights.size()))
+      << "light index " << light_index << " of " << scene_.lights.size();
+}
+
 RenderOptions VolumePathTracer::Resolve(const RenderOptions& options_in) const {
   RenderOptions options = options_in;
   if (options.spp <= 0) options.spp = scene_.render.spp;
@@ -754,10 +761,7 @@ Image VolumePathTracer::Render(int camera_index, int light_index, const RenderOp
 std::vector<Rgb> VolumePathTracer::RenderRadiance(int camera_index, int light_index,
                                                   const RenderOptions& options_in,
                                                   RenderStats* stats) const {
-  CHECK_GE(camera_index, 0);
-  CHECK_LT(camera_index, static_cast<int>(scene_.cameras.size()));
-  CHECK_GE(light_index, 0);
-  CHECK_LT(light_index, static_cast<int>(scene_.lights.size()));
+  CheckIndices(camera_index, light_index);
   const RenderOptions options = Resolve(options_in);
   const Camera& camera = scene_.cameras[camera_index];
   const PinholeCamera pinhole(camera);
@@ -783,6 +787,7 @@ void VolumePathTracer::RenderGradient(int camera_index, int light_index,
                                       const RenderOptions& options_in,
                                       const GradientPassOptions& gradient_options,
                                       std::vector<double>* gradient, RenderStats* stats) const {
+  CheckIndices(camera_index, light_index);
   const RenderOptions options = Resolve(options_in);
   const Camera& camera = scene_.cameras[camera_index];
   CHECK_EQ(adjoint.size(), size_t(camera.width) * camera.height)
@@ -825,6 +830,7 @@ void VolumePathTracer::RenderGradient(int camera_index, int light_index,
 
 std::vector<std::vector<Rgb>> VolumePathTracer::RenderAlbedoPowers(
     int camera_index, int light_index, int max_order, const RenderOptions& options_in) const {
+  CheckIndices(camera_index, light_index);
   const RenderOptions options = Resolve(options_in);
   const Camera& camera = scene_.cameras[camera_index];
   const PinholeCamera pinhole(camera);
@@ -849,6 +855,7 @@ Eigen::MatrixXd VolumePathTracer::RenderJacobian(int camera_index, int light_ind
                                                  const ParameterLayout& layout,
                                                  const RenderOptions& options_in,
                                                  const GradientPassOptions& gradient_options) const {
+  CheckIndices(camera_index, light_index);
   const RenderOptions options = Resolve(options_in);
   const Camera& camera = scene_.cameras[camera_index];
   const PinholeCamera pinhole(camera);

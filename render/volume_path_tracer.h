@@ -60,9 +60,9 @@ struct GradientPassOptions {
   // medium of the scattering vertices it sweeps past. Off only to measure the bias it removes.
   bool dentin_interface_term = true;
   // The term's continuation path (its in-scattered radiance beyond next-event estimation) is
-  // traced with this probability and weighted by its inverse. Below 1 the pass is cheaper but
-  // the dentin-weight derivative's variance per second is worse (bench/gradient_bench,
-  // BM_DentinWeightEfficiency: 1.6x at 0.5, 3.6x at 0.25), so 1 is the default.
+  // traced with this probability and weighted by its inverse. Below 1 the pass is cheaper; the
+  // dentin-weight derivative's variance x time (bench/gradient_bench,
+  // BM_DentinWeightEfficiency) was no better at 1/2 and worse at 1/4 and 1/10, so 1.
   double interface_continuation_probability = 1;
 };
 
@@ -129,6 +129,9 @@ class VolumePathTracer : public Renderer {
                            PixelFn&& trace_pixel, TileLog* tiles,
                            const std::function<void(int)>& end_of_tile) const;
   RenderOptions Resolve(const RenderOptions& options) const;
+  // CHECKs that the pass's camera and light exist (an internal invariant: callers index photos
+  // the loader resolved).
+  void CheckIndices(int camera_index, int light_index) const;
   // The mean of a pixel's `spp` camera paths (one counter-based stream per sample); the sink and
   // tally, when given, receive every path's gradient or albedo powers (unscaled).
   Rgb TracePixel(const PinholeCamera& pinhole, const PointLight& light,

@@ -64,7 +64,8 @@ DEFINE_bool(staged, false,
             "Paper Fig. 9 schedule: enamel only, then + dentin and shape, then + the rest of "
             "--fit; --iterations split evenly.");
 DEFINE_double(learning_rate, 0.05, "Adam step size in the unconstrained variables.");
-DEFINE_double(lr_decay, 0.99, "Adam learning-rate decay per iteration.");
+DEFINE_double(lr_decay, ivory::AdamOptions().decay,
+              "Adam learning-rate decay per iteration (1: constant).");
 DEFINE_double(average_tail, 0.5,
               "Adam and gauss_newton: average the iterates of this last fraction of each stage "
               "and return the average (Polyak averaging; the Monte Carlo gradient noise scatters "
