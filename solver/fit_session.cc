@@ -13,6 +13,7 @@
 #include "data/scene_parameters.h"
 #include "model/parameter_transforms.h"
 #include "render/progress_bar.h"
+#include "solver/dentin_admissibility.h"
 #include "solver/information_matrix.h"
 
 namespace ivory {
@@ -340,6 +341,14 @@ bool FitSession::RunGaussNewtonStage(int stage, bool* interrupted, std::string* 
     }
     return d;
   };
+  // The dentin stays inside the enamel at every iterate (a step that would leave is shrunk).
+  const DentinAdmissibility admissibility(evaluator_->scene(), evaluator_->layout());
+  if (fs.groups.shape && !admissibility.empty()) {
+    minimizer.admissible = [&] { return admissibility.Admissible(problem_->u()); };
+    for (int i : scalars) {
+      minimizer.constrained.push_back(evaluator_->layout().kind(i) == ParameterKind::kBlendWeight);
+    }
+  }
   ProgressBar bar("stage " + std::to_string(stage + 1) + " gauss_newton", fs.iterations);
   const int first = state_.stage_iteration;
   double holdout = kNaN;
@@ -347,8 +356,10 @@ bool FitSession::RunGaussNewtonStage(int stage, bool* interrupted, std::string* 
   minimizer.before_evaluation = [&](int t) { holdout = BeginStochasticStep(stage, t); };
   minimizer.after_step = [&](const GaussNewtonIteration& it, const GaussNewtonState& s) {
     state_.gauss_newton = s;
-    char step[48];
-    std::snprintf(step, sizeof(step), " step %.3f%s", it.step_norm, it.clamped ? " (clamped)" : "");
+    char step[64];
+    std::snprintf(step, sizeof(step), " step %.3f%s%s", it.step_norm,
+                  it.clamped ? " (clamped)" : "",
+                  it.admissibility_halvings > 0 ? " (shrunk: dentin)" : "");
     return EndStochasticStep(stage, it.iteration, s.iteration, 2 * it.cost, holdout, it.skipped,
                              step, first, &bar, &write_failed, interrupted, error);
   };

@@ -144,8 +144,24 @@ void GaussNewtonMinimizer::Minimize(GaussNewtonState* state) {
           info.clamped = true;
         }
       }
-      info.step_norm = step.cwiseAbs().maxCoeff();
       for (int a = 0; a < n; ++a) *scalars[a] += step[a];
+      if (admissible) {
+        CHECK(constrained.empty() || static_cast<int>(constrained.size()) == n)
+            << "constrained: one flag per active scalar";
+        constexpr int kMaxHalvings = 12;
+        while (!admissible()) {
+          const bool give_up = info.admissibility_halvings == kMaxHalvings;
+          for (int a = 0; a < n; ++a) {
+            if (!constrained.empty() && !constrained[a]) continue;
+            const double back = give_up ? step[a] : 0.5 * step[a];
+            *scalars[a] -= back;
+            step[a] -= back;
+          }
+          if (give_up) break;  // the constrained scalars are back where the step began
+          ++info.admissibility_halvings;
+        }
+      }
+      info.step_norm = step.cwiseAbs().maxCoeff();
     }
     if (t >= FirstAveragedStep()) {
       if (state->average.empty()) state->average.assign(n, 0.0);

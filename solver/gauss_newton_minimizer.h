@@ -62,6 +62,7 @@ struct GaussNewtonIteration {
   // The matrix estimate had no positive eigenvalue (a noisy estimate of a flat problem): the
   // step was a scaled steepest-descent step instead, as Ceres falls back rather than aborts.
   bool gradient_fallback = false;
+  int admissibility_halvings = 0;  // times the step was halved to stay admissible
 };
 
 class GaussNewtonMinimizer {
@@ -78,6 +79,11 @@ class GaussNewtonMinimizer {
   std::function<Eigen::MatrixXd()> compute_information;
   // D = dx/du of the active scalars at the current point (n_active); unset: x = u, D = 1.
   std::function<Eigen::VectorXd()> chain;
+  // Whether the current values are admissible (the dentin inside the enamel); unset: always.
+  // When a step ends outside, its components on the `constrained` active scalars (all when
+  // empty) are halved, up to 12 times, and otherwise dropped; the other components stand.
+  std::function<bool()> admissible;
+  std::vector<bool> constrained;
   std::function<void(int iteration)> before_evaluation;
   std::function<bool(const GaussNewtonIteration&, const GaussNewtonState&)> after_step;
 

@@ -469,6 +469,33 @@ TEST(GaussNewtonMinimizerTest, RegularisedInverseFloorsSmallAndNegativeEigenvalu
   EXPECT_FALSE(GaussNewtonMinimizer::RegularisedInverse(Eigen::Matrix3d::Zero(), 1e-4, &inv));
 }
 
+// Issue 14: an iterate must never leave the admissible set (for the photo loss: the dentin inside
+// the enamel). Here the minimum of x[2] (2.0) lies outside the set x[2] <= 1.5: every iterate
+// stays inside, the end is at its edge, and the other variables still converge.
+TEST(GaussNewtonMinimizerTest, StepsThatLeaveTheAdmissibleSetAreShrunk) {
+  NoisyQuadratic q;
+  GaussNewtonOptions options;
+  options.max_iterations = 60;
+  options.average_tail = 0;
+  GaussNewtonMinimizer gn(&q.problem, {q.x.data()}, q.residuals, {true, true, true}, options);
+  gn.compute_information = [&] { return q.Hessian(); };
+  gn.admissible = [&] { return q.x[2] <= 1.5; };
+  gn.constrained = {false, false, true};
+  int shrunk = 0;
+  gn.after_step = [&](const GaussNewtonIteration& it, const GaussNewtonState&) {
+    EXPECT_LE(q.x[2], 1.5) << "iteration " << it.iteration;
+    shrunk += it.admissibility_halvings > 0;
+    return true;
+  };
+  GaussNewtonState state;
+  gn.Minimize(&state);
+  EXPECT_GT(shrunk, 0);
+  EXPECT_NEAR(q.x[0], q.a[0], 1e-6);
+  EXPECT_NEAR(q.x[1], q.a[1], 1e-6);
+  EXPECT_GT(q.x[2], 1.45);
+  EXPECT_LE(q.x[2], 1.5);
+}
+
 // A noisy matrix estimate with no positive eigenvalue used to abort the run (CHECK): the
 // minimiser now takes steepest-descent steps, says so, and still converges.
 TEST(GaussNewtonMinimizerTest, FallsBackToSteepestDescentWhenTheMatrixHasNoPositiveEigenvalue) {

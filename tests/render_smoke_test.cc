@@ -1,6 +1,8 @@
 // Whole-image properties of the renderer on small analytic scenes.
 #include <gtest/gtest.h>
 
+#include <algorithm>
+#include <chrono>
 #include <thread>
 
 #include "render/renderer.h"
@@ -57,10 +59,13 @@ TEST(RenderSmokeTest, TwoThreadRenderRunsOnTwoThreads) {
   ASSERT_TRUE(renderer) << error;
   RenderOptions options;
   options.threads = 2;
-  options.spp = 16;
-  // A worker may be slow to join on a loaded machine; a cap makes every try one thread.
+  options.spp = 32;
+  // On a loaded machine (CTest runs tests side by side) the worker may get no CPU before one
+  // render is done; under the cap no render ever uses two. So render until two threads have
+  // traced tiles, for up to 20 s.
   int most = 0;
-  for (int attempt = 0; attempt < 5 && most < 2; ++attempt) {
+  const auto start = std::chrono::steady_clock::now();
+  while (most < 2 && std::chrono::steady_clock::now() - start < std::chrono::seconds(20)) {
     RenderStats stats;
     renderer->Render(0, 0, options, &stats);
     most = std::max(most, stats.threads_used);
