@@ -413,7 +413,7 @@ bool RunSession(const Capture& c, const Scene& start, const std::string& optimiz
   eo.render.threads = cfg.threads;
   *evaluator = std::make_unique<SceneEvaluator>(working, eo);
   FitOptions fo;
-  fo.optimizer = optimizer;
+  if (!ParseOptimizer(optimizer, &fo.optimizer, error)) return false;
   fo.hessian_spp = cfg.hessian_spp;
   // The line searches run until the budget ends them; Adam and Gauss–Newton for the iterations
   // that fit in it (learning-rate decay and iterate averaging are defined over a known count),

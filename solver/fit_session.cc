@@ -51,7 +51,7 @@ FitSession::FitSession(const Scene& original, SceneEvaluator* evaluator, std::ve
   base_seed_ = evaluator_->options().render.seed == 0 ? evaluator_->scene().render.seed
                                                       : evaluator_->options().render.seed;
   initial_physical_ = ToPhysical(evaluator_->Unconstrained(), evaluator_->layout());
-  state_.optimizer = options_.optimizer;
+  state_.optimizer = OptimizerName(options_.optimizer);
   state_.u = evaluator_->Unconstrained();
 }
 
@@ -148,16 +148,85 @@ std::vector<double> FitSession::LearningRateScales(const std::vector<double*>& f
   return scales;
 }
 
+namespace {
+
+constexpr std::pair<Optimizer, const char*> kOptimizerNames[] = {
+    {Optimizer::kGaussNewton, "gauss_newton"}, {Optimizer::kAdam, "adam"},
+    {Optimizer::kLbfgs, "lbfgs"},              {Optimizer::kNcg, "ncg"},
+    {Optimizer::kBfgs, "bfgs"}};
+
+}  // namespace
+
+const char* OptimizerName(Optimizer optimizer) {
+  for (const auto& [o, name] : kOptimizerNames) {
+    if (o == optimizer) return name;
+  }
+  LOG(FATAL) << "unknown Optimizer " << static_cast<int>(optimizer);
+  return "";
+}
+
+bool ParseOptimizer(const std::string& name, Optimizer* optimizer, std::string* error) {
+  std::string expected;
+  for (const auto& [o, n] : kOptimizerNames) {
+    if (name == n) {
+      *optimizer = o;
+      return true;
+    }
+    expected += std::string(expected.empty() ? "" : ", ") + n;
+  }
+  *error = "unknown optimizer '" + name + "': expected " + expected;
+  return false;
+}
+
+bool FitOptions::IsValid(std::string* error) const {
+  std::ostringstream out;
+  auto need = [&](bool ok, const std::string& what, double value) {
+    if (!ok) out << (out.tellp() > 0 ? "\n" : "") << what << " (is " << value << ")";
+  };
+  if (schedule.empty()) out << "schedule: no stage to run";
+  for (size_t i = 0; i < schedule.size(); ++i) {
+    need(schedule[i].iterations >= 0, "schedule[" + std::to_string(i) + "].iterations >= 0",
+         schedule[i].iterations);
+  }
+  need(adam.learning_rate > 0, "adam.learning_rate > 0", adam.learning_rate);
+  need(adam.decay > 0 && adam.decay <= 1, "0 < adam.decay <= 1", adam.decay);
+  need(adam.average_tail >= 0 && adam.average_tail <= 1, "0 <= adam.average_tail <= 1",
+       adam.average_tail);
+  need(adam.minibatch >= 0, "adam.minibatch >= 0", adam.minibatch);
+  need(gauss_newton.step_fraction > 0 && gauss_newton.step_fraction <= 1,
+       "0 < gauss_newton.step_fraction <= 1", gauss_newton.step_fraction);
+  need(gauss_newton.max_step > 0, "gauss_newton.max_step > 0", gauss_newton.max_step);
+  need(gauss_newton.min_relative_eigenvalue > 0, "gauss_newton.min_relative_eigenvalue > 0",
+       gauss_newton.min_relative_eigenvalue);
+  need(gauss_newton.average_tail >= 0 && gauss_newton.average_tail <= 1,
+       "0 <= gauss_newton.average_tail <= 1", gauss_newton.average_tail);
+  need(hessian_spp >= 1, "hessian_spp >= 1", hessian_spp);
+  need(hessian_ridge_sds >= 0, "hessian_ridge_sds >= 0", hessian_ridge_sds);
+  need(hessian_hold_below_z >= 0, "hessian_hold_below_z >= 0", hessian_hold_below_z);
+  need(lr_scale_shape >= 0, "lr_scale_shape >= 0", lr_scale_shape);
+  need(lr_scale_surface >= 0, "lr_scale_surface >= 0", lr_scale_surface);
+  need(checkpoint_every >= 1, "checkpoint_every >= 1", checkpoint_every);
+  need(holdout_every >= 0, "holdout_every >= 0 (0: never)", holdout_every);
+  if (out_dir.empty()) out << (out.tellp() > 0 ? "\n" : "") << "out_dir: empty";
+  if (out.tellp() == 0) return true;
+  *error = out.str();
+  return false;
+}
+
 bool FitSession::Run(bool* interrupted, std::string* error) {
   *interrupted = false;
+  if (!options_.IsValid(error)) {
+    *error = "invalid FitOptions:\n" + *error;
+    return false;
+  }
   start_ = std::chrono::steady_clock::now();
   if (!MakeDirectories(options_.out_dir, error)) return false;
   if (options_.resume) {
     const std::string path = options_.out_dir + "/solver_state.json";
     if (!ReadSolverState(path, &state_, error)) return false;
-    if (state_.optimizer != options_.optimizer) {
+    if (state_.optimizer != OptimizerName(options_.optimizer)) {
       *error = path + ": optimizer: the run to resume used '" + state_.optimizer +
-               "', not --optimizer=" + options_.optimizer;
+               "', not --optimizer=" + OptimizerName(options_.optimizer);
       return false;
     }
     if (static_cast<int>(state_.u.size()) != evaluator_->layout().size()) {
@@ -182,15 +251,15 @@ bool FitSession::Run(bool* interrupted, std::string* error) {
     }
     LOG(INFO) << "stage " << stage + 1 << "/" << options_.schedule.size() << ": fitting "
               << options_.schedule[stage].groups.ToString() << " for "
-              << options_.schedule[stage].iterations << " iterations (" << options_.optimizer
+              << options_.schedule[stage].iterations << " iterations (" << OptimizerName(options_.optimizer)
               << ")";
     bool ok = false;
-    if (options_.optimizer == "adam") {
-      ok = RunAdamStage(stage, interrupted, error);
-    } else if (options_.optimizer == "gauss_newton") {
-      ok = RunGaussNewtonStage(stage, interrupted, error);
-    } else {
-      ok = RunLineSearchStage(stage, interrupted, error);
+    switch (options_.optimizer) {
+      case Optimizer::kAdam: ok = RunAdamStage(stage, interrupted, error); break;
+      case Optimizer::kGaussNewton: ok = RunGaussNewtonStage(stage, interrupted, error); break;
+      case Optimizer::kLbfgs:
+      case Optimizer::kNcg:
+      case Optimizer::kBfgs: ok = RunLineSearchStage(stage, interrupted, error); break;
     }
     if (!ok) return false;
     if (*interrupted) return Checkpoint(error);
@@ -394,12 +463,12 @@ bool FitSession::RunLineSearchStage(int stage, bool* interrupted, std::string* e
   evaluator_->set_seed(base_seed_ + 1000003u * (stage + 1));
   ceres::Solver::Options so;
   so.minimizer_type = ceres::LINE_SEARCH;
-  if (options_.optimizer == "lbfgs") {
-    so.line_search_direction_type = ceres::LBFGS;
-  } else if (options_.optimizer == "bfgs") {
-    so.line_search_direction_type = ceres::BFGS;
-  } else {
-    so.line_search_direction_type = ceres::NONLINEAR_CONJUGATE_GRADIENT;
+  switch (options_.optimizer) {
+    case Optimizer::kLbfgs: so.line_search_direction_type = ceres::LBFGS; break;
+    case Optimizer::kBfgs: so.line_search_direction_type = ceres::BFGS; break;
+    case Optimizer::kNcg: so.line_search_direction_type = ceres::NONLINEAR_CONJUGATE_GRADIENT; break;
+    case Optimizer::kAdam:
+    case Optimizer::kGaussNewton: LOG(FATAL) << "not a line search";
   }
   const int remaining = fs.iterations - state_.stage_iteration;
   so.max_num_iterations = std::max(0, remaining);
@@ -410,7 +479,7 @@ bool FitSession::RunLineSearchStage(int stage, bool* interrupted, std::string* e
   so.function_tolerance = 1e-10;
   so.gradient_tolerance = 1e-14;
   so.parameter_tolerance = 1e-12;
-  ProgressBar bar("stage " + std::to_string(stage + 1) + " " + options_.optimizer,
+  ProgressBar bar("stage " + std::to_string(stage + 1) + " " + OptimizerName(options_.optimizer),
                   std::max(1, remaining));
   bool write_failed = false;
   const uint64_t frozen_seed = evaluator_->options().render.seed;

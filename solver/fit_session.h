@@ -24,8 +24,15 @@ struct FitStage {
   int iterations = 0;
 };
 
+// The minimisers a session can run. Names (--optimizer, solver_state.json): gauss_newton,
+// adam, lbfgs, ncg, bfgs.
+enum class Optimizer { kGaussNewton, kAdam, kLbfgs, kNcg, kBfgs };
+const char* OptimizerName(Optimizer optimizer);
+// False with *error ("unknown optimizer 'x': expected ...") for a name that is none of them.
+bool ParseOptimizer(const std::string& name, Optimizer* optimizer, std::string* error);
+
 struct FitOptions {
-  std::string optimizer = "gauss_newton";  // gauss_newton, adam, lbfgs, ncg, bfgs
+  Optimizer optimizer = Optimizer::kGaussNewton;
   std::vector<FitStage> schedule;
   AdamOptions adam;                 // max_iterations is taken from each stage
   GaussNewtonOptions gauss_newton;  // likewise
@@ -53,6 +60,12 @@ struct FitOptions {
   // (and checkpoint) the average of the tail so far instead of the last iterate. For runs cut
   // by a time budget (the recovery study); such a checkpoint does not resume bit for bit.
   bool average_on_stop = false;
+
+  // True when every setting is in range; otherwise false with *error holding one line per
+  // violated condition, naming the setting and its value. FitSession::Run refuses invalid
+  // options; callers that take settings from users (ivory_solve, the recovery study) call it
+  // first.
+  bool IsValid(std::string* error) const;
 };
 
 // Set by the SIGINT/SIGTERM handler that InstallStopHandlers() installs; the session

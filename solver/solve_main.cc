@@ -215,27 +215,45 @@ int Main() {
   }
   if (!dump && !standard_errors && FLAGS_out.empty())
     return Fail(kExitBadInput, "--out is required (see --help)");
-  if (FLAGS_optimizer != "adam" && FLAGS_optimizer != "gauss_newton" &&
-      FLAGS_optimizer != "lbfgs" && FLAGS_optimizer != "ncg" && FLAGS_optimizer != "bfgs") {
-    return Fail(kExitBadInput, "--optimizer=" + FLAGS_optimizer +
-                                   ": expected adam, gauss_newton, lbfgs, ncg or bfgs");
+  std::string error;
+  Optimizer optimizer;
+  if (!ParseOptimizer(FLAGS_optimizer, &optimizer, &error)) {
+    return Fail(kExitBadInput, "--optimizer=" + FLAGS_optimizer + ": " + error);
   }
   if (FLAGS_init != "literature" && FLAGS_init != "grid") {
     return Fail(kExitBadInput, "--init=" + FLAGS_init + ": expected literature or grid");
   }
-  if (FLAGS_iterations < 0 || FLAGS_spp < 0 || FLAGS_gradient_spp < 0 || FLAGS_downsample < 1 ||
-      FLAGS_checkpoint_every < 1 || FLAGS_minibatch < 0 || FLAGS_learning_rate <= 0 ||
-      FLAGS_lr_decay <= 0 || FLAGS_lr_decay > 1 || FLAGS_average_tail < 0 ||
-      FLAGS_average_tail > 1 || FLAGS_gn_step <= 0 || FLAGS_gn_step > 1 || FLAGS_gn_max_step <= 0 ||
-      FLAGS_gn_hold_below_z < 0 || FLAGS_hessian_spp < 1) {
-    return Fail(kExitBadInput,
-                "out of range: need --iterations >= 0, --spp >= 0, --gradient_spp >= 0, "
-                "--downsample >= 1, --checkpoint_every >= 1, --minibatch >= 0, "
-                "--learning_rate > 0, 0 < --lr_decay <= 1, 0 <= --average_tail <= 1, "
-                "0 < --gn_step <= 1, --gn_max_step > 0, --gn_hold_below_z >= 0, "
-                "--hessian_spp >= 1");
+  // One line per violated condition, each naming its flag and value.
+  const struct {
+    bool bad;
+    const char* need;
+    double value;
+  } ranges[] = {
+      {FLAGS_iterations < 0, "--iterations >= 0", double(FLAGS_iterations)},
+      {FLAGS_spp < 0, "--spp >= 0", double(FLAGS_spp)},
+      {FLAGS_gradient_spp < 0, "--gradient_spp >= 0", double(FLAGS_gradient_spp)},
+      {FLAGS_downsample < 1, "--downsample >= 1", double(FLAGS_downsample)},
+      {FLAGS_checkpoint_every < 1, "--checkpoint_every >= 1", double(FLAGS_checkpoint_every)},
+      {FLAGS_holdout_every < 0, "--holdout_every >= 0", double(FLAGS_holdout_every)},
+      {FLAGS_minibatch < 0, "--minibatch >= 0", double(FLAGS_minibatch)},
+      {!(FLAGS_learning_rate > 0), "--learning_rate > 0", FLAGS_learning_rate},
+      {!(FLAGS_lr_decay > 0 && FLAGS_lr_decay <= 1), "0 < --lr_decay <= 1", FLAGS_lr_decay},
+      {!(FLAGS_average_tail >= 0 && FLAGS_average_tail <= 1), "0 <= --average_tail <= 1",
+       FLAGS_average_tail},
+      {!(FLAGS_gn_step > 0 && FLAGS_gn_step <= 1), "0 < --gn_step <= 1", FLAGS_gn_step},
+      {!(FLAGS_gn_max_step > 0), "--gn_max_step > 0", FLAGS_gn_max_step},
+      {!(FLAGS_gn_hold_below_z >= 0), "--gn_hold_below_z >= 0", FLAGS_gn_hold_below_z},
+      {FLAGS_hessian_spp < 1, "--hessian_spp >= 1", double(FLAGS_hessian_spp)},
+  };
+  std::string out_of_range;
+  for (const auto& r : ranges) {
+    if (!r.bad) continue;
+    std::ostringstream line;
+    line << (out_of_range.empty() ? "" : "\n") << "out of range: need " << r.need << " (is "
+         << r.value << ")";
+    out_of_range += line.str();
   }
-  std::string error;
+  if (!out_of_range.empty()) return Fail(kExitBadInput, out_of_range);
   FitGroups groups;
   if (!FitGroups::Parse(FLAGS_fit, &groups, &error)) return Fail(kExitBadInput, error);
 
@@ -279,7 +297,7 @@ int Main() {
               << result.g.transpose();
   }
 
-  const int spp = FLAGS_spp > 0 ? FLAGS_spp : (FLAGS_optimizer == "gauss_newton" ? 32 : 8);
+  const int spp = FLAGS_spp > 0 ? FLAGS_spp : (optimizer == Optimizer::kGaussNewton ? 32 : 8);
   SceneEvaluatorOptions eopts;
   eopts.render.spp = spp;
   eopts.render.seed = FLAGS_seed;
@@ -290,7 +308,7 @@ int Main() {
   if (dump) return DumpGradient(&evaluator, scene);
 
   FitOptions fopts;
-  fopts.optimizer = FLAGS_optimizer;
+  fopts.optimizer = optimizer;
   fopts.schedule = MakeSchedule(groups);
   fopts.adam.learning_rate = FLAGS_learning_rate;
   fopts.adam.decay = FLAGS_lr_decay;
@@ -306,6 +324,7 @@ int Main() {
   fopts.out_dir = FLAGS_out;
   fopts.resume = FLAGS_resume;
   fopts.progress = FLAGS_progress;
+  if (!fopts.IsValid(&error)) return Fail(kExitBadInput, error);
   LOG(INFO) << FLAGS_scene << ": " << training.size() << " photos fitted, " << holdout.size()
             << " held out, " << working.cameras[0].width << "x" << working.cameras[0].height
             << " px (1/" << FLAGS_downsample << "), " << evaluator.layout().size() << " parameters";
@@ -324,7 +343,7 @@ int Main() {
 
   // ---- What a person looks at.
   ConvergenceSeries series;
-  series.label = FLAGS_optimizer;
+  series.label = OptimizerName(optimizer);
   for (const ConvergenceRow& r : session.rows()) {
     series.iteration.push_back(r.iteration);
     series.seconds.push_back(r.seconds);

@@ -89,7 +89,7 @@ void ExpectLossDecreased(const Scene& start, const FitSession& session) {
   EXPECT_LT(after, 0.7 * before) << "loss " << before << " -> " << after;
 }
 
-FitOptions EnamelOnly(const std::string& optimizer, int iterations, const std::string& dir) {
+FitOptions EnamelOnly(Optimizer optimizer, int iterations, const std::string& dir) {
   FitOptions o;
   o.optimizer = optimizer;
   FitGroups enamel;
@@ -111,7 +111,7 @@ TEST(RecoveryTest, AdamRecoversEnamelExtinctionAndAlbedo) {
   const Scene capture = MakeCapture();
   SceneEvaluator evaluator(capture, eo);
   FitSession session(evaluator.scene(), &evaluator, {0, 1, 2}, {3},
-                     EnamelOnly("adam", 80, dir.path()));
+                     EnamelOnly(Optimizer::kAdam, 80, dir.path()));
   bool interrupted = false;
   std::string error;
   ASSERT_TRUE(session.Run(&interrupted, &error)) << error;
@@ -132,7 +132,7 @@ TEST(RecoveryTest, LbfgsRecoversEnamelExtinctionAndAlbedo) {
   const Scene capture = MakeCapture();
   SceneEvaluator evaluator(capture, eo);
   FitSession session(evaluator.scene(), &evaluator, {0, 1, 2, 3}, {},
-                     EnamelOnly("lbfgs", 40, dir.path()));
+                     EnamelOnly(Optimizer::kLbfgs, 40, dir.path()));
   bool interrupted = false;
   std::string error;
   ASSERT_TRUE(session.Run(&interrupted, &error)) << error;
@@ -150,7 +150,7 @@ TEST(RecoveryTest, GaussNewtonRecoversEnamelExtinctionAndAlbedo) {
   eo.render.seed = 7;
   const Scene capture = MakeCapture();
   SceneEvaluator evaluator(capture, eo);
-  FitOptions options = EnamelOnly("gauss_newton", 30, dir.path());
+  FitOptions options = EnamelOnly(Optimizer::kGaussNewton, 30, dir.path());
   options.hessian_spp = 32;
   FitSession session(evaluator.scene(), &evaluator, {0, 1, 2}, {3}, options);
   bool interrupted = false;
