@@ -29,6 +29,9 @@ struct RenderOptions {
   double proposal_sigma_t = 0.5;  // 1/mm
   // Called from the rendering threads, serialised, after each finished tile.
   std::function<void(int tiles_done, int tiles_total)> progress;
+  // Called on the tracing thread as each tile begins, outside any lock (instrumentation: the
+  // thread-usage test blocks in it until a second thread has begun a tile).
+  std::function<void(int tile)> tile_begins;
 };
 
 struct RenderStats {

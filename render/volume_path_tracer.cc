@@ -683,6 +683,7 @@ void VolumePathTracer::ForEachPixelInTiles(const Camera& camera, const RenderOpt
   std::mutex progress_mutex;
   int tiles_done = 0;
   auto render_tile = [&](int tile) {
+    if (options.tile_begins) options.tile_begins(tile);
     const int x0 = (tile % tiles_x) * kTileSize, y0 = (tile / tiles_x) * kTileSize;
     const int x1 = std::min(x0 + kTileSize, camera.width);
     const int y1 = std::min(y0 + kTileSize, camera.height);
