@@ -199,14 +199,12 @@ bool VolumePathTracer::DentinCrossingRates(const SurfaceHit& hit, const Eigen::V
   return true;
 }
 
-void VolumePathTracer::ScoreDentinCrossing(const SurfaceHit& hit, const Eigen::Vector3d& dir,
+void VolumePathTracer::ScoreDentinCrossing(const SurfaceHit& hit, const Eigen::Vector3d& dt_dc,
                                            const Region& exited, const Region& entered,
                                            const ParameterLayout& layout,
                                            PathScore* score) const {
   const Rgb dsigma = SigmaT(entered) - SigmaT(exited);  // ∂ ln T / ∂t_b
   if ((dsigma == 0).all()) return;
-  Eigen::Vector3d dt_dc;
-  if (!DentinCrossingRates(hit, dir, &dt_dc)) return;
   const int tooth = embree_.info(hit.geometry).object;
   const int modes = embree_.blend_shape(tooth).num_modes();
   for (int k = 0; k < modes; ++k) {
@@ -215,7 +213,8 @@ void VolumePathTracer::ScoreDentinCrossing(const SurfaceHit& hit, const Eigen::V
 }
 
 void VolumePathTracer::DepositDentinInterfaceTerm(
-    const SurfaceHit& hit, const Eigen::Vector3d& dir, const Region& exited,
+    const SurfaceHit& hit, const Eigen::Vector3d& dir, const Eigen::Vector3d& dt_dc,
+    const Region& exited,
     const Region& entered, const MediumState& before, const MediumState& after, const Rgb& prefix,
     int depth, const PointLight& light, const RenderOptions& options, PathSampler* sampler,
     uint64_t* rays, const ParameterLayout& layout, GradientSink* sink) const {
@@ -227,8 +226,6 @@ void VolumePathTracer::DepositDentinInterfaceTerm(
   const Rgb albedo = 0.5 * (e.albedo + d.albedo);
   const Rgb jump = albedo * (SigmaT(exited) - SigmaT(entered));
   if ((jump * prefix == 0).all()) return;
-  Eigen::Vector3d dt_dc;
-  if (!DentinCrossingRates(hit, dir, &dt_dc)) return;
   TwoLobePhase phase;
   phase.beta = 0.5 * (e.phase.beta + d.phase.beta);
   phase.g1 = 0.5 * (e.phase.g1 + d.phase.g1);
@@ -379,7 +376,10 @@ Rgb VolumePathTracer::ShadowTransmittance(const Eigen::Vector3d& p, const Eigen:
     const Region next = resolver_.Resolve(state);
     if (next != region) {
       if (info.kind == SurfaceKind::kDentin) {
-        if (score) ScoreDentinCrossing(hit, dir, region, next, *layout, score);
+        Eigen::Vector3d dt_dc;
+        if (score && DentinCrossingRates(hit, dir, &dt_dc)) {
+          ScoreDentinCrossing(hit, dt_dc, region, next, *layout, score);
+        }
       } else {
         const Surface& surface = BoundarySurface(hit.geometry);
         const double fresnel = FresnelDielectric(std::abs(cos_dn), surface.eta);
@@ -587,12 +587,18 @@ Rgb VolumePathTracer::TraceFrom(const Eigen::Vector3d& start_origin,
     }
     if (info.kind == SurfaceKind::kDentin) {
       // Index-matched: the medium changes, nothing else; its position moves with c.
-      if (path) {
-        ScoreDentinCrossing(hit, dir, region, next, *layout, path);
-        if (sink->dentin_interface_term) {
-          PathSampler fork = sampler->Fork(interface_terms++);
-          DepositDentinInterfaceTerm(hit, dir, region, next, state, next_state, mis_weight(),
-                                     depth, light, options, &fork, rays, *layout, sink);
+      // Both shape terms of the crossing are proportional to the σt jump; ∂t_b/∂c once for both.
+      // (One fork index per crossing, whether or not it has a term: streams as before.)
+      const int fork_index = path && sink->dentin_interface_term ? interface_terms++ : -1;
+      Eigen::Vector3d dt_dc;
+      if (path && (SigmaT(next) != SigmaT(region)).any() &&
+          DentinCrossingRates(hit, dir, &dt_dc)) {
+        ScoreDentinCrossing(hit, dt_dc, region, next, *layout, path);
+        if (fork_index >= 0) {
+          PathSampler fork = sampler->Fork(fork_index);
+          DepositDentinInterfaceTerm(hit, dir, dt_dc, region, next, state, next_state,
+                                     mis_weight(), depth, light, options, &fork, rays, *layout,
+                                     sink);
         }
       }
       state = next_state;

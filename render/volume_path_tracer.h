@@ -155,8 +155,10 @@ class VolumePathTracer : public Renderer {
   // weight at the crossing and L_s the in-scattered radiance at a virtual vertex on D, estimated
   // by next-event estimation and one continuation path drawn from `sampler` (independent of
   // the main path).
+  // `dt_dc`: DentinCrossingRates of the crossing.
   void DepositDentinInterfaceTerm(const SurfaceHit& hit, const Eigen::Vector3d& dir,
-                                  const Region& exited, const Region& entered,
+                                  const Eigen::Vector3d& dt_dc, const Region& exited,
+                                  const Region& entered,
                                   const MediumState& before, const MediumState& after,
                                   const Rgb& prefix, int depth, const PointLight& light,
                                   const RenderOptions& options, PathSampler* sampler,
@@ -178,7 +180,8 @@ class VolumePathTracer : public Renderer {
                     PathScore* score) const;
   void ScoreBoundary(int geometry, const SurfaceHit& hit, const Rgb& absorption,
                      const ParameterLayout& layout, PathScore* score) const;
-  void ScoreDentinCrossing(const SurfaceHit& hit, const Eigen::Vector3d& dir,
+  // `dt_dc`: DentinCrossingRates of the crossing.
+  void ScoreDentinCrossing(const SurfaceHit& hit, const Eigen::Vector3d& dt_dc,
                            const Region& exited, const Region& entered,
                            const ParameterLayout& layout, PathScore* score) const;
   void ScoreScattering(const ScatteringVertex& v, const Eigen::Vector3d& dl_dc,
