@@ -57,13 +57,41 @@ void AdamMinimizer::Minimize(AdamState* state) {
   CHECK_EQ(static_cast<int>(state->m.size()), num_scalars_);
   // A run extended to more iterations than it was started with averages a different tail:
   // an average begun elsewhere is dropped.
-  if (state->averaged > 0 && state->iteration - state->averaged != FirstAveragedStep()) {
+  // (A revert restarts the average later in the tail.)
+  if (state->averaged > 0 && state->iteration - state->averaged < FirstAveragedStep()) {
     state->averaged = 0;
     state->average.clear();
   }
+  auto current = [&] {
+    std::vector<double> x;
+    for (size_t b = 0; b < blocks_.size(); ++b) x.insert(x.end(), blocks_[b], blocks_[b] + sizes_[b]);
+    return x;
+  };
   while (state->iteration < options_.max_iterations) {
     const int t = state->iteration;
     if (before_evaluation) before_evaluation(t);
+    bool reverted = false;
+    // ---- Divergence: back to the best monitored iterate, with a damped learning rate and the
+    // moments cleared (they point the way the run diverged).
+    if (monitored_loss &&
+        ObserveMonitoredLoss(options_.divergence, monitored_loss(), current(), &state->divergence)) {
+      const std::vector<double>& best = state->divergence.best;
+      CHECK_EQ(static_cast<int>(best.size()), num_scalars_);
+      int i = 0;
+      for (size_t b = 0; b < blocks_.size(); ++b) {
+        for (int k = 0; k < sizes_[b]; ++k, ++i) blocks_[b][k] = best[i];
+      }
+      state->m.assign(num_scalars_, 0.0);
+      state->v.assign(num_scalars_, 0.0);
+      state->moments_since = t;
+      state->averaged = 0;
+      state->average.clear();
+      reverted = true;
+      LOG(WARNING) << "Adam iteration " << t << ": the monitored loss rose "
+                   << options_.divergence.patience << " evaluations running; back to the best"
+                   << " iterate (loss " << state->divergence.best_loss
+                   << "), learning rate damped to " << state->divergence.damping << "x";
+    }
     const std::vector<ceres::ResidualBlockId> batch = DrawBatch(t);
     ceres::Problem::EvaluateOptions eval;
     eval.parameter_blocks = blocks_;
@@ -78,6 +106,7 @@ void AdamMinimizer::Minimize(AdamState* state) {
     AdamIteration info;
     info.iteration = t;
     info.cost = cost * batch_scale;
+    info.reverted = reverted;
     bool finite = ok && std::isfinite(cost) && static_cast<int>(gradient.size()) == num_scalars_;
     double norm2 = 0;
     for (double g : gradient) {
@@ -87,9 +116,12 @@ void AdamMinimizer::Minimize(AdamState* state) {
     info.gradient_norm = std::sqrt(norm2) * batch_scale;
     info.skipped = !finite;
     if (finite) {
-      const double lr = options_.learning_rate * std::pow(options_.decay, t);
-      const double b1t = 1 - std::pow(options_.beta1, t + 1);
-      const double b2t = 1 - std::pow(options_.beta2, t + 1);
+      const double lr =
+          options_.learning_rate * std::pow(options_.decay, t) * state->divergence.damping;
+      // Bias correction counts the steps since the moments were (re)started.
+      const int age = t - state->moments_since;
+      const double b1t = 1 - std::pow(options_.beta1, age + 1);
+      const double b2t = 1 - std::pow(options_.beta2, age + 1);
       int i = 0;
       for (size_t b = 0; b < blocks_.size(); ++b) {
         for (int k = 0; k < sizes_[b]; ++k, ++i) {

@@ -11,6 +11,8 @@
 #include <functional>
 #include <vector>
 
+#include "solver/divergence_monitor.h"
+
 namespace ivory {
 
 // First 0-based step whose resulting iterate enters the average of the last `average_tail`
@@ -35,6 +37,7 @@ struct AdamOptions {
   double average_tail = 0.5;
   int minibatch = 0;  // residual blocks per step; 0: all
   uint64_t seed = 1;  // of the minibatch draws
+  DivergenceOptions divergence;  // on the monitored_loss hook's values (issue 14)
 };
 
 // Everything that determines the rest of a run: resuming from it continues bit for bit.
@@ -43,6 +46,8 @@ struct AdamState {
   std::vector<double> m, v;
   int averaged = 0;             // iterates in `average` so far
   std::vector<double> average;  // running mean of the iterates after the averaged steps
+  int moments_since = 0;        // step at which m and v were last cleared (a revert)
+  DivergenceState divergence;
 };
 
 struct AdamIteration {
@@ -50,6 +55,7 @@ struct AdamIteration {
   double cost = 0;    // ½ Σ r² over the evaluated blocks, scaled to all blocks
   double gradient_norm = 0;
   bool skipped = false;  // non-finite cost or gradient: no step taken
+  bool reverted = false;  // diverged: went back to the best monitored iterate first
 };
 
 class AdamMinimizer {
@@ -63,6 +69,9 @@ class AdamMinimizer {
   // stop, e.g. on SIGTERM after a checkpoint).
   std::function<void(int iteration)> before_evaluation;
   std::function<bool(const AdamIteration&, const AdamState&)> after_step;
+  // After before_evaluation: the loss to watch for divergence at the current iterate (NaN when
+  // not evaluated at this step); unset: no divergence detection.
+  std::function<double()> monitored_loss;
 
   // Runs until options.max_iterations steps have been taken in total (counting `state`'s);
   // then, with averaging, stores the iterate average in the blocks. Returns early (iterate in

@@ -70,10 +70,40 @@ bool WriteFitScene(const std::string& dir, const Scene& scene, const ParameterLa
   return WriteScene(dir + "/fit.json", fit, error);
 }
 
+namespace {
+
+nlohmann::json DivergenceJson(const DivergenceState& d) {
+  return {{"has_best", d.has_best}, {"best_loss", d.best_loss}, {"best", d.best},
+          {"recent", d.recent},     {"reverts", d.reverts},     {"damping", d.damping}};
+}
+
+// Absent in states written before divergence detection existed: a fresh monitor.
+DivergenceState DivergenceFromJson(const nlohmann::json& parent) {
+  DivergenceState d;
+  if (!parent.contains("divergence")) return d;
+  const nlohmann::json& j = parent.at("divergence");
+  d.has_best = j.at("has_best").get<bool>();
+  d.best_loss = j.at("best_loss").get<double>();
+  d.best = j.at("best").get<std::vector<double>>();
+  d.recent = j.at("recent").get<std::vector<double>>();
+  d.reverts = j.at("reverts").get<int>();
+  d.damping = j.at("damping").get<double>();
+  return d;
+}
+
+bool DivergenceFinite(const DivergenceState& d) {
+  return std::isfinite(d.best_loss) && std::isfinite(d.damping) && AllFinite(d.best) &&
+         AllFinite(d.recent);
+}
+
+}  // namespace
+
 bool WriteSolverState(const std::string& path, const SolverState& state, std::string* error) {
   if (!AllFinite(state.u) || !AllFinite(state.adam.m) || !AllFinite(state.adam.v) ||
       !AllFinite(state.adam.average) || !AllFinite(state.gauss_newton.information) ||
-      !AllFinite(state.gauss_newton.average)) {
+      !AllFinite(state.gauss_newton.average) || !AllFinite(state.gauss_newton.information_at) ||
+      !std::isfinite(state.gauss_newton.trust) || !DivergenceFinite(state.adam.divergence) ||
+      !DivergenceFinite(state.gauss_newton.divergence)) {
     *error = "refusing to write a non-finite solver state to " + path;
     return false;
   }
@@ -89,11 +119,19 @@ bool WriteSolverState(const std::string& path, const SolverState& state, std::st
                {"m", state.adam.m},
                {"v", state.adam.v},
                {"averaged", state.adam.averaged},
-               {"average", state.adam.average}};
+               {"average", state.adam.average},
+               {"moments_since", state.adam.moments_since},
+               {"divergence", DivergenceJson(state.adam.divergence)}};
   j["gauss_newton"] = {{"iteration", state.gauss_newton.iteration},
                        {"information", state.gauss_newton.information},
                        {"averaged", state.gauss_newton.averaged},
-                       {"average", state.gauss_newton.average}};
+                       {"average", state.gauss_newton.average},
+                       {"information_at", state.gauss_newton.information_at},
+                       {"estimated_iteration", state.gauss_newton.estimated_iteration},
+                       {"estimates", state.gauss_newton.estimates},
+                       {"trust", state.gauss_newton.trust},
+                       {"rejected", state.gauss_newton.rejected},
+                       {"divergence", DivergenceJson(state.gauss_newton.divergence)}};
   return WriteFileAtomic(path, j.dump(1) + "\n", error);
 }
 
@@ -119,6 +157,9 @@ bool ReadSolverState(const std::string& path, SolverState* state, std::string* e
     // Absent in states written before iterate averaging existed.
     s.adam.averaged = j.at("adam").value("averaged", 0);
     s.adam.average = j.at("adam").value("average", std::vector<double>());
+    // Absent in states written before the safeguards (issue 14).
+    s.adam.moments_since = j.at("adam").value("moments_since", 0);
+    s.adam.divergence = DivergenceFromJson(j.at("adam"));
     // Absent in states written before the Gauss–Newton minimiser existed.
     if (j.contains("gauss_newton")) {
       const nlohmann::json& gn = j.at("gauss_newton");
@@ -128,6 +169,12 @@ bool ReadSolverState(const std::string& path, SolverState* state, std::string* e
       s.gauss_newton.information = gn.value("information", std::vector<double>());
       s.gauss_newton.averaged = gn.at("averaged").get<int>();
       s.gauss_newton.average = gn.at("average").get<std::vector<double>>();
+      s.gauss_newton.information_at = gn.value("information_at", std::vector<double>());
+      s.gauss_newton.estimated_iteration = gn.value("estimated_iteration", 0);
+      s.gauss_newton.estimates = gn.value("estimates", 0);
+      s.gauss_newton.trust = gn.value("trust", 1.0);
+      s.gauss_newton.rejected = gn.value("rejected", 0);
+      s.gauss_newton.divergence = DivergenceFromJson(gn);
     }
     *state = std::move(s);
     return true;

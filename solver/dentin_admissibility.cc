@@ -2,6 +2,8 @@
 
 #include <glog/logging.h>
 
+#include <algorithm>
+
 #include "data/mesh.h"
 #include "model/parameter_transforms.h"
 
@@ -44,6 +46,20 @@ bool DentinAdmissibility::Admissible(const std::vector<double>& u, std::string* 
     }
   }
   return true;
+}
+
+double DentinAdmissibility::MillimetresPerUnitWeight(int layout_index) const {
+  for (const ToothShape& s : teeth_) {
+    const int mode = layout_index - s.weights;
+    if (mode < 0 || mode >= 3) continue;
+    if (mode >= s.shape.num_modes()) return 0;
+    double largest = 0;
+    for (int v = 0; v < s.shape.num_vertices(); ++v) {
+      largest = std::max(largest, s.shape.delta(mode, v).norm());
+    }
+    return largest;
+  }
+  return 0;
 }
 
 }  // namespace ivory

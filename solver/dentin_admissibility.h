@@ -23,6 +23,9 @@ class DentinAdmissibility {
   // the unconstrained vector `u` (layout order); false with *why naming the tooth.
   bool Admissible(const std::vector<double>& u, std::string* why = nullptr) const;
   bool empty() const { return teeth_.empty(); }  // no tooth has modes: always admissible
+  // For a layout index of a dentin weight: the largest vertex displacement of its mode per unit
+  // weight (mm, the scene's unit); 0 for any other index or a mode the tooth lacks.
+  double MillimetresPerUnitWeight(int layout_index) const;
 
  private:
   struct ToothShape {

@@ -2,6 +2,7 @@
 
 #include <glog/logging.h>
 
+#include <array>
 #include <cmath>
 #include <csignal>
 #include <cstdio>
@@ -207,10 +208,39 @@ bool FitOptions::IsValid(std::string* error) const {
   need(lr_scale_surface >= 0, "lr_scale_surface >= 0", lr_scale_surface);
   need(checkpoint_every >= 1, "checkpoint_every >= 1", checkpoint_every);
   need(holdout_every >= 0, "holdout_every >= 0 (0: never)", holdout_every);
+  need(gauss_newton.acceptance_sds >= 0, "gauss_newton.acceptance_sds >= 0",
+       gauss_newton.acceptance_sds);
+  need(gauss_newton.max_rejections >= 0, "gauss_newton.max_rejections >= 0",
+       gauss_newton.max_rejections);
+  need(gauss_newton.reestimate_distance >= 0, "gauss_newton.reestimate_distance >= 0 (0: never)",
+       gauss_newton.reestimate_distance);
+  need(step_limits.sigma_t_relative > 0, "step_limits.sigma_t_relative > 0",
+       step_limits.sigma_t_relative);
+  need(step_limits.one_minus_albedo_relative > 0, "step_limits.one_minus_albedo_relative > 0",
+       step_limits.one_minus_albedo_relative);
+  need(step_limits.phase_absolute > 0, "step_limits.phase_absolute > 0",
+       step_limits.phase_absolute);
+  need(step_limits.fraction_absolute > 0, "step_limits.fraction_absolute > 0",
+       step_limits.fraction_absolute);
+  need(step_limits.surface_mm > 0, "step_limits.surface_mm > 0", step_limits.surface_mm);
+  need(divergence.patience >= 0, "divergence.patience >= 0 (0: off)", divergence.patience);
+  need(divergence.margin >= 0, "divergence.margin >= 0", divergence.margin);
+  need(divergence.damping > 0 && divergence.damping <= 1, "0 < divergence.damping <= 1",
+       divergence.damping);
   if (out_dir.empty()) out << (out.tellp() > 0 ? "\n" : "") << "out_dir: empty";
   if (out.tellp() == 0) return true;
   *error = out.str();
   return false;
+}
+
+std::string SafeguardCounts::ToString() const {
+  std::ostringstream out;
+  out << rejected_steps << " candidate step(s) rejected by the step test, " << no_step_iterations
+      << " iteration(s) without a step, " << reverts << " return(s) to the best iterate, "
+      << reestimates << " matrix re-estimate(s), " << admissibility_shrinks
+      << " step(s) shrunk to keep the dentin inside the enamel, " << clamped_steps
+      << " step(s) at a physical step limit";
+  return out.str();
 }
 
 bool FitSession::Run(bool* interrupted, std::string* error) {
@@ -324,16 +354,22 @@ bool FitSession::RunAdamStage(int stage, bool* interrupted, std::string* error) 
   adam.max_iterations = fs.iterations;
   adam.seed = base_seed_ + 7919u * (stage + 1);
   adam.scale = LearningRateScales(free, fs.groups);
+  adam.divergence = options_.divergence;
   AdamMinimizer minimizer(problem_->problem(), free, problem_->residuals(), adam);
   ProgressBar bar("stage " + std::to_string(stage + 1) + " adam", fs.iterations);
   const int first = state_.stage_iteration;  // a resumed stage starts part way
   double holdout = kNaN;
   bool write_failed = false;
   minimizer.before_evaluation = [&](int t) { holdout = BeginStochasticStep(stage, t); };
+  minimizer.monitored_loss = [&] { return holdout; };
   minimizer.after_step = [&](const AdamIteration& it, const AdamState& s) {
     state_.adam = s;
-    return EndStochasticStep(stage, it.iteration, s.iteration, 2 * it.cost, holdout, it.skipped, "",
-                             first, &bar, &write_failed, interrupted, error);
+    safeguards_.reverts += it.reverted;
+    // A reverted step's held-out loss belongs to the point it left, not to the logged one.
+    return EndStochasticStep(stage, it.iteration, s.iteration, 2 * it.cost,
+                             it.reverted ? kNaN : holdout, it.skipped,
+                             it.reverted ? " (diverged: back to best)" : "", first, &bar,
+                             &write_failed, interrupted, error);
   };
   state_.adam.iteration = state_.stage_iteration;
   minimizer.Minimize(&state_.adam);
@@ -397,6 +433,7 @@ bool FitSession::RunGaussNewtonStage(int stage, bool* interrupted, std::string* 
   }
   GaussNewtonOptions gn = options_.gauss_newton;
   gn.max_iterations = fs.iterations;
+  gn.divergence = options_.divergence;
   GaussNewtonMinimizer minimizer(problem_->problem(), free, problem_->residuals(), active, gn);
   minimizer.compute_information = [&] {
     evaluator_->SetUnconstrained(problem_->u().data());
@@ -418,22 +455,73 @@ bool FitSession::RunGaussNewtonStage(int stage, bool* interrupted, std::string* 
       minimizer.constrained.push_back(evaluator_->layout().kind(i) == ParameterKind::kBlendWeight);
     }
   }
+  // Steps limited in physical terms at the current point.
+  std::vector<double> mm_per_unit(scalars.size());
+  for (size_t a = 0; a < scalars.size(); ++a) {
+    mm_per_unit[a] = admissibility.MillimetresPerUnitWeight(scalars[a]);
+  }
+  minimizer.max_step_per_scalar = [&] {
+    const std::vector<double>& u = problem_->u();
+    Eigen::VectorXd limit(scalars.size());
+    for (size_t a = 0; a < scalars.size(); ++a) {
+      limit[a] = MaxUnconstrainedStep(evaluator_->layout().kind(scalars[a]), u[scalars[a]],
+                                      options_.step_limits, mm_per_unit[a]);
+    }
+    return limit;
+  };
+  // The step test: the candidate's training loss with this step's seeds against the current
+  // point's (the batch losses its gradient evaluation left), summed over photos per pixel batch;
+  // the batches' spread gives the standard error of the change.
+  if (options_.step_test) {
+    minimizer.candidate_loss_change = [&](double* change, double* se) {
+      const std::vector<double> evaluated = evaluator_->Unconstrained();
+      evaluator_->SetUnconstrained(problem_->u().data());
+      const auto& current = problem_->last_batch_losses();
+      std::array<double, kLossBatches> d{};
+      bool finite = true;
+      for (size_t i = 0; i < training_.size(); ++i) {
+        const PhotoEvaluation e = evaluator_->EvaluatePhoto(training_[i], false);
+        finite = finite && std::isfinite(e.loss);
+        for (int b = 0; b < kLossBatches; ++b) d[b] += e.batch_loss[b] - current[i][b];
+      }
+      evaluator_->SetUnconstrained(evaluated.data());  // the logged row is the evaluated point
+      double sum = 0;
+      for (double v : d) sum += v;
+      double ss = 0;
+      for (double v : d) ss += (v - sum / kLossBatches) * (v - sum / kLossBatches);
+      // Var(Σ_b d_b) = K Var(d_b); costs are ½ ρ.
+      *change = 0.5 * sum;
+      *se = 0.5 * std::sqrt(kLossBatches * ss / (kLossBatches - 1));
+      return finite && std::isfinite(sum);
+    };
+  }
   ProgressBar bar("stage " + std::to_string(stage + 1) + " gauss_newton", fs.iterations);
   const int first = state_.stage_iteration;
   double holdout = kNaN;
   bool write_failed = false;
   minimizer.before_evaluation = [&](int t) { holdout = BeginStochasticStep(stage, t); };
+  minimizer.monitored_loss = [&] { return holdout; };
   minimizer.after_step = [&](const GaussNewtonIteration& it, const GaussNewtonState& s) {
     state_.gauss_newton = s;
-    char step[64];
-    std::snprintf(step, sizeof(step), " step %.3f%s%s", it.step_norm,
-                  it.clamped ? " (clamped)" : "",
-                  it.admissibility_halvings > 0 ? " (shrunk: dentin)" : "");
-    return EndStochasticStep(stage, it.iteration, s.iteration, 2 * it.cost, holdout, it.skipped,
-                             step, first, &bar, &write_failed, interrupted, error);
+    safeguards_.rejected_steps += it.rejections;
+    safeguards_.no_step_iterations += it.no_step;
+    safeguards_.reverts += it.reverted;
+    safeguards_.reestimates += it.reestimated;
+    safeguards_.admissibility_shrinks += it.admissibility_halvings > 0;
+    safeguards_.clamped_steps += it.clamped;
+    char step[128];
+    std::snprintf(step, sizeof(step), " step %.3f%s%s%s%s", it.step_norm,
+                  it.clamped ? " (limited)" : "",
+                  it.admissibility_halvings > 0 ? " (shrunk: dentin)" : "",
+                  it.no_step ? " (rejected)" : it.rejections > 0 ? " (shrunk: loss)" : "",
+                  it.reverted ? " (diverged: back to best)" : "");
+    return EndStochasticStep(stage, it.iteration, s.iteration, 2 * it.cost,
+                             it.reverted ? kNaN : holdout, it.skipped, step, first, &bar,
+                             &write_failed, interrupted, error);
   };
   state_.gauss_newton.iteration = state_.stage_iteration;
   minimizer.Minimize(&state_.gauss_newton);
+  LOG(INFO) << "stage " << stage + 1 << " safeguards so far: " << safeguards_.ToString();
   if (*interrupted && options_.average_on_stop) minimizer.ApplyAverage(state_.gauss_newton);
   evaluator_->SetUnconstrained(problem_->u().data());
   if (options_.progress) std::fputc('\n', stderr);

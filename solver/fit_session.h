@@ -13,7 +13,9 @@
 #include "solver/adam_minimizer.h"
 #include "solver/checkpoint.h"
 #include "solver/convergence_log.h"
+#include "solver/divergence_monitor.h"
 #include "solver/gauss_newton_minimizer.h"
+#include "solver/physical_step_limits.h"
 #include "solver/photo_problem.h"
 #include "solver/scene_evaluator.h"
 
@@ -61,6 +63,15 @@ struct FitOptions {
   // by a time budget (the recovery study); such a checkpoint does not resume bit for bit.
   bool average_on_stop = false;
 
+  // ---- Safeguards (issue 14): a default solve must not make a fit worse.
+  // Gauss–Newton takes a step only when the training loss at the candidate, rendered with the
+  // step's own seeds, did not rise beyond its standard error (GaussNewtonOptions::acceptance_sds).
+  bool step_test = true;
+  PhysicalStepLimits step_limits;  // Gauss–Newton's largest step per parameter, in its own terms
+  // Both stochastic minimisers watch the held-out loss (a fixed seed) and go back to the best
+  // iterate, damped, when it keeps rising. Needs held-out photos and holdout_every > 0.
+  DivergenceOptions divergence;
+
   // True when every setting is in range; otherwise false with *error holding one line per
   // violated condition, naming the setting and its value. FitSession::Run refuses invalid
   // options; callers that take settings from users (ivory_solve, the recovery study) call it
@@ -72,6 +83,17 @@ struct FitOptions {
 // checkpoints and returns at the end of the current iteration.
 extern std::atomic<bool> g_stop_requested;
 void InstallStopHandlers();
+
+// What the safeguards did in a run (this process's part of it), for the log and the report.
+struct SafeguardCounts {
+  int rejected_steps = 0;         // candidates the step test rejected
+  int no_step_iterations = 0;     // iterations whose every candidate was rejected
+  int reverts = 0;                // returns to the best iterate (divergence)
+  int reestimates = 0;            // Gauss–Newton matrices estimated again
+  int admissibility_shrinks = 0;  // steps shrunk to keep the dentin inside the enamel
+  int clamped_steps = 0;          // steps with a component at its physical limit
+  std::string ToString() const;   // one line
+};
 
 class FitSession {
  public:
@@ -89,6 +111,7 @@ class FitSession {
   std::vector<double> final_physical() const;
   std::vector<bool> FreeMaskOfAllStages() const;
   double HoldoutLoss();  // at the evaluator's current parameters and base seed
+  const SafeguardCounts& safeguards() const { return safeguards_; }
 
  private:
   bool RunAdamStage(int stage, bool* interrupted, std::string* error);
@@ -128,6 +151,7 @@ class FitSession {
   std::chrono::steady_clock::time_point start_;
   uint64_t base_seed_ = 1;
   int last_checkpoint_iteration_ = -1;
+  SafeguardCounts safeguards_;
 };
 
 }  // namespace ivory

@@ -72,32 +72,77 @@ void GaussNewtonMinimizer::Minimize(GaussNewtonState* state) {
   const std::vector<double*> scalars = ActiveScalars();
   const int n = num_active_;
   if (n == 0) return;
-  if (state->averaged > 0 && state->iteration - state->averaged != FirstAveragedStep()) {
+  if (state->averaged > 0 && state->iteration - state->averaged < FirstAveragedStep()) {
     state->averaged = 0;
     state->average.clear();
   }
-  if (state->information.empty()) {
+  auto current = [&] {
+    std::vector<double> u(n);
+    for (int a = 0; a < n; ++a) u[a] = *scalars[a];
+    return u;
+  };
+  std::vector<int> moving;  // the scalars A has a nonzero row for; the others are held
+  auto estimate = [&] {
     CHECK(compute_information) << "GaussNewtonMinimizer needs compute_information";
     const Eigen::MatrixXd a = compute_information();
     CHECK(a.rows() == n && a.cols() == n) << "compute_information: expected " << n << " x " << n;
     state->information.resize(size_t(n) * n);
     Eigen::Map<Eigen::Matrix<double, -1, -1, Eigen::RowMajor>>(state->information.data(), n, n) = a;
-  }
-  CHECK_EQ(state->information.size(), size_t(n) * n)
-      << "stored A does not match the active scalars";
-  std::vector<int> moving;  // the scalars A has a nonzero row for; the others are held
-  for (int a = 0; a < n; ++a) {
-    for (int b = 0; b < n; ++b) {
-      if (state->information[size_t(a) * n + b] != 0) {
-        moving.push_back(a);
-        break;
+    state->information_at = current();
+    state->estimated_iteration = state->iteration;
+    ++state->estimates;
+  };
+  auto find_moving = [&] {
+    moving.clear();
+    for (int a = 0; a < n; ++a) {
+      for (int b = 0; b < n; ++b) {
+        if (state->information[size_t(a) * n + b] != 0) {
+          moving.push_back(a);
+          break;
+        }
       }
     }
-  }
+  };
+  if (state->information.empty()) estimate();
+  CHECK_EQ(state->information.size(), size_t(n) * n)
+      << "stored A does not match the active scalars";
+  if (state->information_at.size() != size_t(n)) state->information_at = current();
+  find_moving();
+  const Eigen::VectorXd clip_all = Eigen::VectorXd::Constant(n, options_.max_step);
 
   while (state->iteration < options_.max_iterations) {
     const int t = state->iteration;
+    GaussNewtonIteration info;
+    info.iteration = t;
     if (before_evaluation) before_evaluation(t);
+    // ---- Divergence: back to the best monitored iterate, with damped steps from there.
+    if (monitored_loss &&
+        ObserveMonitoredLoss(options_.divergence, monitored_loss(), current(), &state->divergence)) {
+      CHECK_EQ(state->divergence.best.size(), size_t(n));
+      for (int a = 0; a < n; ++a) *scalars[a] = state->divergence.best[a];
+      info.reverted = true;
+      state->averaged = 0;  // the tail average restarts from the best iterate
+      state->average.clear();
+      LOG(WARNING) << "Gauss-Newton iteration " << t << ": the monitored loss rose "
+                   << options_.divergence.patience << " evaluations running; back to the best"
+                   << " iterate (loss " << state->divergence.best_loss << "), steps damped to "
+                   << state->divergence.damping;
+    }
+    // ---- A stale matrix: estimated again once the point has moved far from where it was.
+    if (options_.reestimate_distance > 0 &&
+        t - state->estimated_iteration >= options_.reestimate_min_iterations) {
+      double moved = 0;
+      for (int a = 0; a < n; ++a) {
+        moved = std::max(moved, std::abs(*scalars[a] - state->information_at[a]));
+      }
+      if (moved > options_.reestimate_distance) {
+        estimate();
+        find_moving();
+        info.reestimated = true;
+        LOG(INFO) << "Gauss-Newton iteration " << t << ": moved " << moved
+                  << " in u since the matrix was estimated; estimated again";
+      }
+    }
     ceres::Problem::EvaluateOptions eval;
     eval.parameter_blocks = blocks_;
     eval.residual_blocks = residuals_;
@@ -105,8 +150,6 @@ void GaussNewtonMinimizer::Minimize(GaussNewtonState* state) {
     double cost = 0;
     std::vector<double> gradient;
     const bool ok = problem_->Evaluate(eval, &cost, nullptr, &gradient, nullptr);
-    GaussNewtonIteration info;
-    info.iteration = t;
     info.cost = cost;
     bool finite = ok && std::isfinite(cost) && static_cast<int>(gradient.size()) == num_scalars_;
     Eigen::VectorXd g(n);
@@ -117,18 +160,18 @@ void GaussNewtonMinimizer::Minimize(GaussNewtonState* state) {
     info.skipped = !finite;
     if (finite) {
       info.gradient_norm = g.norm();
-      Eigen::VectorXd step = Eigen::VectorXd::Zero(n);
+      Eigen::VectorXd full = Eigen::VectorXd::Zero(n);
       if (!moving.empty()) {
         const Eigen::MatrixXd h = HessianInU(*state);
         Eigen::MatrixXd h_inverse;
         if (RegularisedInverse(h(moving, moving), options_.min_relative_eigenvalue, &h_inverse)) {
-          step(moving) = -options_.step_fraction * (h_inverse * g(moving));
+          full(moving) = -options_.step_fraction * (h_inverse * g(moving));
         } else {
           // No scale from the matrix: a steepest-descent step whose largest component is
           // step_fraction x max_step.
           const double largest = g(moving).cwiseAbs().maxCoeff();
           if (largest > 0) {
-            step(moving) = -options_.step_fraction * options_.max_step / largest * g(moving);
+            full(moving) = -options_.step_fraction * options_.max_step / largest * g(moving);
           }
           info.gradient_fallback = true;
           LOG_FIRST_N(WARNING, 3) << "Gauss-Newton iteration " << t
@@ -138,27 +181,60 @@ void GaussNewtonMinimizer::Minimize(GaussNewtonState* state) {
       // Component by component: a variable that starts on a transform's flat tail (a clear
       // surface layer at u = 5) asks for a huge step in u; scaling the whole step down to it
       // would stall every other variable.
+      Eigen::VectorXd limit = clip_all;
+      if (max_step_per_scalar) {
+        const Eigen::VectorXd physical = max_step_per_scalar();
+        CHECK_EQ(physical.size(), n) << "max_step_per_scalar: one limit per active scalar";
+        limit = limit.cwiseMin(physical);
+      }
       for (int a = 0; a < n; ++a) {
-        if (std::abs(step[a]) > options_.max_step) {
-          step[a] = std::copysign(options_.max_step, step[a]);
+        if (std::abs(full[a]) > limit[a]) {
+          full[a] = std::copysign(limit[a], full[a]);
           info.clamped = true;
         }
       }
-      for (int a = 0; a < n; ++a) *scalars[a] += step[a];
-      if (admissible) {
-        CHECK(constrained.empty() || static_cast<int>(constrained.size()) == n)
-            << "constrained: one flag per active scalar";
-        constexpr int kMaxHalvings = 12;
-        while (!admissible()) {
-          const bool give_up = info.admissibility_halvings == kMaxHalvings;
-          for (int a = 0; a < n; ++a) {
-            if (!constrained.empty() && !constrained[a]) continue;
-            const double back = give_up ? step[a] : 0.5 * step[a];
-            *scalars[a] -= back;
-            step[a] -= back;
+      // ---- Candidates: the trust's fraction of the step, kept admissible, tested by CRN.
+      Eigen::VectorXd step = Eigen::VectorXd::Zero(n);
+      for (int trial = 0;; ++trial) {
+        step = state->trust * state->divergence.damping * full;
+        for (int a = 0; a < n; ++a) *scalars[a] += step[a];
+        if (admissible) {
+          CHECK(constrained.empty() || static_cast<int>(constrained.size()) == n)
+              << "constrained: one flag per active scalar";
+          constexpr int kMaxHalvings = 12;
+          int halvings = 0;
+          while (!admissible()) {
+            const bool give_up = halvings == kMaxHalvings;
+            for (int a = 0; a < n; ++a) {
+              if (!constrained.empty() && !constrained[a]) continue;
+              const double back = give_up ? step[a] : 0.5 * step[a];
+              *scalars[a] -= back;
+              step[a] -= back;
+            }
+            if (give_up) break;  // the constrained scalars are back where the step began
+            ++halvings;
           }
-          if (give_up) break;  // the constrained scalars are back where the step began
-          ++info.admissibility_halvings;
+          info.admissibility_halvings = std::max(info.admissibility_halvings, halvings);
+        }
+        if (!candidate_loss_change || step.cwiseAbs().maxCoeff() == 0) break;
+        double change = 0, se = 0;
+        const bool evaluated = candidate_loss_change(&change, &se);
+        info.loss_change = change;
+        info.loss_change_se = se;
+        const bool accept = evaluated && std::isfinite(change) &&
+                            change <= options_.acceptance_sds * std::max(se, 0.0);
+        if (accept) {
+          if (trial == 0) state->trust = std::min(1.0, 2 * state->trust);
+          break;
+        }
+        for (int a = 0; a < n; ++a) *scalars[a] -= step[a];
+        step.setZero();
+        ++info.rejections;
+        ++state->rejected;
+        state->trust = std::max(options_.min_trust, 0.5 * state->trust);
+        if (trial == options_.max_rejections) {
+          info.no_step = true;
+          break;
         }
       }
       info.step_norm = step.cwiseAbs().maxCoeff();

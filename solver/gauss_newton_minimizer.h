@@ -26,6 +26,8 @@
 #include <functional>
 #include <vector>
 
+#include "solver/divergence_monitor.h"
+
 namespace ivory {
 
 struct GaussNewtonOptions {
@@ -40,6 +42,23 @@ struct GaussNewtonOptions {
   // photos barely see move little instead of by the noise divided by almost nothing.
   double min_relative_eigenvalue = 1e-4;
   double average_tail = 0.5;  // as AdamOptions::average_tail
+
+  // ---- Safeguards (issue 14). With a candidate_loss_change hook, a step is taken only when the
+  // loss at the candidate, rendered with the current point's seeds (common random numbers),
+  // did not rise by more than acceptance_sds of the change's standard error; otherwise the
+  // step is halved and tried again, up to max_rejections times, and then not taken. The
+  // fraction of the step tried (the trust) halves on every rejection and doubles, up to 1,
+  // after a step accepted at the first try: a stochastic trust region.
+  double acceptance_sds = 1.0;
+  int max_rejections = 3;
+  double min_trust = 1.0 / 1024;
+  // A is estimated again (compute_information) when an active scalar has moved more than this
+  // in u since the estimate, at most every reestimate_min_iterations steps; 0: never. 0.5 is a
+  // factor 1.65 in σt: A in the physical variables changes with the point (σt's effect on the
+  // image saturates), and a stale A mis-scales the step.
+  double reestimate_distance = 0.5;
+  int reestimate_min_iterations = 5;
+  DivergenceOptions divergence;  // on the monitored_loss hook's values
 };
 
 // Everything that determines the rest of a run: resuming from it continues bit for bit.
@@ -50,6 +69,12 @@ struct GaussNewtonState {
   std::vector<double> information;
   int averaged = 0;
   std::vector<double> average;  // running mean of the active scalars' iterates
+  std::vector<double> information_at;  // the active scalars' u where A was estimated
+  int estimated_iteration = 0;         // the step at which A was last estimated
+  int estimates = 0;                   // A estimated this stage (1 + re-estimates)
+  double trust = 1;                    // fraction of the (clipped) step tried first
+  int rejected = 0;                    // candidate steps rejected by the CRN test, this stage
+  DivergenceState divergence;
 };
 
 struct GaussNewtonIteration {
@@ -63,6 +88,12 @@ struct GaussNewtonIteration {
   // step was a scaled steepest-descent step instead, as Ceres falls back rather than aborts.
   bool gradient_fallback = false;
   int admissibility_halvings = 0;  // times the step was halved to stay admissible
+  int rejections = 0;       // candidates the common-random-number test rejected at this step
+  bool no_step = false;     // every candidate rejected: the point did not move
+  double loss_change = 0;   // Δ cost of the taken (or last rejected) candidate, and its SE
+  double loss_change_se = 0;
+  bool reverted = false;    // diverged: went back to the best monitored iterate first
+  bool reestimated = false; // A was estimated again before this step
 };
 
 class GaussNewtonMinimizer {
@@ -84,6 +115,16 @@ class GaussNewtonMinimizer {
   // empty) are halved, up to 12 times, and otherwise dropped; the other components stand.
   std::function<bool()> admissible;
   std::vector<bool> constrained;
+  // Per active scalar, the largest |Δu| of a step from the current point (physical step
+  // limits, solver/physical_step_limits.h); applied with max_step, component by component.
+  std::function<Eigen::VectorXd()> max_step_per_scalar;
+  // With the candidate in the blocks and the seeds of the current step: the change of the cost
+  // from the current point (candidate − current) and its standard error; false when the
+  // candidate could not be evaluated (rejected). Unset: every step is taken.
+  std::function<bool(double* change, double* standard_error)> candidate_loss_change;
+  // After before_evaluation: the loss to watch for divergence at the current point (NaN when not
+  // evaluated at this step). Unset: no divergence detection.
+  std::function<double()> monitored_loss;
   std::function<void(int iteration)> before_evaluation;
   std::function<bool(const GaussNewtonIteration&, const GaussNewtonState&)> after_step;
 

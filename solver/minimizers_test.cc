@@ -8,6 +8,7 @@
 
 #include "render/path_sampler.h"
 #include "solver/adam_minimizer.h"
+#include "solver/divergence_monitor.h"
 #include "solver/gauss_newton_minimizer.h"
 
 namespace ivory {
@@ -257,6 +258,11 @@ struct NoisyQuadratic {
         problem.AddResidualBlock(new NoisyQuadraticCost(a, w, &e), nullptr, x.data()));
   }
   Eigen::MatrixXd Hessian() const { return Eigen::Vector3d(w[0], w[1], w[2]).asDiagonal(); }
+  double NoiseFreeLoss() const {  // Σ w (x − a)²
+    double sum = 0;
+    for (int i = 0; i < 3; ++i) sum += w[i] * (x[i] - a[i]) * (x[i] - a[i]);
+    return sum;
+  }
 };
 
 TEST(GaussNewtonMinimizerTest, ConvergesOnACoupledAnalyticFunction) {
@@ -264,6 +270,7 @@ TEST(GaussNewtonMinimizerTest, ConvergesOnACoupledAnalyticFunction) {
   GaussNewtonOptions options;
   options.max_iterations = 200;
   options.average_tail = 0;
+  options.reestimate_distance = 0;  // one fixed, mismatched H (re-estimation: its own test)
   GaussNewtonMinimizer gn(&p.problem, {p.x.data(), p.x.data() + 2}, p.residuals,
                           std::vector<bool>(4, true), options);
   int hessians = 0;
@@ -343,21 +350,23 @@ TEST(GaussNewtonMinimizerTest, ResumingFromAStateContinuesBitForBit) {
     };
     gn.Minimize(state);
   };
-  int hessians = 0;
+  int straight_hessians = 0, split_hessians = 0;
   NoisyQuadratic straight;
   GaussNewtonState sa;
-  run(&straight, &sa, 1000, &hessians);
+  run(&straight, &sa, 1000, &straight_hessians);
+  EXPECT_GT(sa.estimates, 1) << "the start is 1 from the minimum: A is estimated again";
+  EXPECT_EQ(straight_hessians, sa.estimates);
   NoisyQuadratic split;
   GaussNewtonState sb;
-  run(&split, &sb, 41, &hessians);  // a kill inside the averaged tail (steps 30..59)
+  run(&split, &sb, 41, &split_hessians);  // a kill inside the averaged tail (steps 30..59)
   ASSERT_EQ(sb.iteration, 42);
   ASSERT_EQ(sb.averaged, 12);
-  EXPECT_EQ(hessians, 2);
   NoisyQuadratic resumed;
   resumed.x = split.x;
   GaussNewtonState sc = sb;
-  run(&resumed, &sc, 1000, &hessians);
-  EXPECT_EQ(hessians, 2) << "a resumed stage reuses the stored H";
+  run(&resumed, &sc, 1000, &split_hessians);
+  EXPECT_EQ(split_hessians, straight_hessians) << "a resumed stage re-estimates where the "
+                                                  "straight run did, and not at its start";
   EXPECT_EQ(sc.iteration, 60);
   EXPECT_EQ(resumed.x, straight.x);
   EXPECT_EQ(sc.average, sa.average);
@@ -514,6 +523,182 @@ TEST(GaussNewtonMinimizerTest, FallsBackToSteepestDescentWhenTheMatrixHasNoPosit
   gn.Minimize(&state);
   EXPECT_EQ(fallbacks, 200);
   for (int i = 0; i < 3; ++i) EXPECT_NEAR(q.x[i], q.a[i], 0.05) << i;
+}
+
+// Issue 14: with a matrix 20x too small every plain step overshoots the minimum ninefold, and
+// the loss grows without bound. The step test (here with the exact change and a zero standard
+// error) rejects such candidates and halves the trust until a step lowers the loss: no iterate
+// is worse than the one before it, and the run converges.
+TEST(GaussNewtonMinimizerTest, StepTestRejectsCandidatesThatRaiseTheLoss) {
+  auto run = [](bool step_test, int* rejected, bool* monotone, double* worst) {
+    NoisyQuadratic q;
+    GaussNewtonOptions options;
+    options.max_iterations = 40;
+    options.average_tail = 0;
+    options.max_step = 10;
+    options.reestimate_distance = 0;
+    GaussNewtonMinimizer gn(&q.problem, {q.x.data()}, q.residuals, {true, true, true}, options);
+    gn.compute_information = [&] { return Eigen::MatrixXd(0.05 * q.Hessian()); };
+    auto f = [&] { return q.NoiseFreeLoss(); };
+    double before = f();
+    *monotone = true;
+    *worst = before;
+    if (step_test) {
+      gn.candidate_loss_change = [&](double* change, double* se) {
+        *change = 0.5 * (f() - before);
+        *se = 0;
+        return true;
+      };
+    }
+    gn.after_step = [&](const GaussNewtonIteration& it, const GaussNewtonState&) {
+      *rejected += it.rejections;
+      *monotone = *monotone && f() <= before;
+      before = f();
+      *worst = std::max(*worst, before);
+      return true;
+    };
+    GaussNewtonState state;
+    gn.Minimize(&state);
+    return f();
+  };
+  int rejected = 0;
+  bool monotone = false;
+  const double start = 1.0 + 4.0 + 0.25;  // f at the start, 1 from the minimum in each scalar
+  double worst = 0;
+  run(false, &rejected, &monotone, &worst);
+  EXPECT_FALSE(monotone);
+  EXPECT_GT(worst, 10 * start) << "without the test the overshooting steps make the fit worse";
+  const double tested = run(true, &rejected, &monotone, &worst);
+  EXPECT_TRUE(monotone) << "an accepted step never raises the loss";
+  EXPECT_GE(rejected, 3) << "the first step needs three halvings (factors -9, -4, -1.5)";
+  EXPECT_LT(tested, 1e-6 * start);
+}
+
+// A candidate whose rise is within acceptance_sds standard errors is taken: noise alone must not
+// freeze the run near the optimum.
+TEST(GaussNewtonMinimizerTest, StepTestAcceptsARiseWithinItsStandardError) {
+  NoisyQuadratic q;
+  GaussNewtonOptions options;
+  options.max_iterations = 5;
+  GaussNewtonMinimizer gn(&q.problem, {q.x.data()}, q.residuals, {true, true, true}, options);
+  gn.compute_information = [&] { return q.Hessian(); };
+  double reported_change = 0.9;
+  gn.candidate_loss_change = [&](double* change, double* se) {
+    *change = reported_change;
+    *se = 1.0;
+    return true;
+  };
+  int rejected = 0;
+  gn.after_step = [&](const GaussNewtonIteration& it, const GaussNewtonState&) {
+    rejected += it.rejections;
+    return true;
+  };
+  GaussNewtonState state;
+  gn.Minimize(&state);
+  EXPECT_EQ(rejected, 0);
+  EXPECT_EQ(state.trust, 1.0);
+  reported_change = 1.1;  // beyond one SE: every candidate rejected, the point stays
+  NoisyQuadratic r;
+  const std::vector<double> start = r.x;
+  GaussNewtonMinimizer frozen(&r.problem, {r.x.data()}, r.residuals, {true, true, true}, options);
+  frozen.compute_information = [&] { return r.Hessian(); };
+  frozen.candidate_loss_change = gn.candidate_loss_change;
+  int no_step = 0;
+  frozen.after_step = [&](const GaussNewtonIteration& it, const GaussNewtonState&) {
+    no_step += it.no_step;
+    EXPECT_EQ(it.rejections, options.max_rejections + 1);
+    return true;
+  };
+  GaussNewtonState frozen_state;
+  frozen.Minimize(&frozen_state);
+  EXPECT_EQ(no_step, 5);
+  EXPECT_EQ(r.x, start);
+  EXPECT_EQ(frozen_state.trust, options.min_trust);
+}
+
+// Issue 14: a run whose monitored loss keeps rising goes back to its best iterate with damped
+// steps. The matrix is 20x too small and there is no step test: plain steps diverge; with the
+// monitor the run reverts, damps the step until it converges, and ends better than its start.
+TEST(GaussNewtonMinimizerTest, GoesBackToTheBestIterateWhenTheMonitoredLossKeepsRising) {
+  NoisyQuadratic q;
+  GaussNewtonOptions options;
+  options.max_iterations = 80;
+  options.average_tail = 0;
+  options.max_step = 10;
+  options.reestimate_distance = 0;
+  GaussNewtonMinimizer gn(&q.problem, {q.x.data()}, q.residuals, {true, true, true}, options);
+  gn.compute_information = [&] { return Eigen::MatrixXd(0.05 * q.Hessian()); };
+  auto f = [&] { return q.NoiseFreeLoss(); };
+  const double start = f();
+  gn.monitored_loss = f;
+  int reverts = 0;
+  gn.after_step = [&](const GaussNewtonIteration& it, const GaussNewtonState&) {
+    reverts += it.reverted;
+    return true;
+  };
+  GaussNewtonState state;
+  gn.Minimize(&state);
+  EXPECT_GE(reverts, 1);
+  EXPECT_EQ(state.divergence.reverts, reverts);
+  EXPECT_LT(state.divergence.damping, 0.2) << "a step factor 1 - 20 x damping must reach |.| < 1";
+  EXPECT_LT(f(), 1e-3 * start);
+}
+
+TEST(AdamMinimizerTest, GoesBackToTheBestIterateWhenTheMonitoredLossKeepsRising) {
+  // A learning rate of 3 on a problem whose minimum is 1-3 away: Adam's steps of ~3 per scalar
+  // overshoot and the loss rises; the monitor reverts, damps the rate, and the run settles.
+  AnalyticProblem p;
+  AdamOptions options;
+  options.max_iterations = 400;
+  options.learning_rate = 3;
+  options.average_tail = 0;
+  AdamMinimizer adam(&p.problem, {p.x.data(), p.x.data() + 2}, p.residuals, options);
+  const double start = p.MaxError();
+  adam.monitored_loss = [&] {
+    double cost = 0;
+    p.problem.Evaluate(ceres::Problem::EvaluateOptions(), &cost, nullptr, nullptr, nullptr);
+    return cost;
+  };
+  int reverts = 0;
+  adam.after_step = [&](const AdamIteration& it, const AdamState&) {
+    reverts += it.reverted;
+    return true;
+  };
+  AdamState state;
+  adam.Minimize(&state);
+  EXPECT_GE(reverts, 1);
+  EXPECT_LT(state.divergence.damping, 1.0);
+  EXPECT_LT(p.MaxError(), 0.1 * start);
+}
+
+TEST(DivergenceMonitorTest, RevertsWhenTheLossesSinceTheBestAverageBeyondTheMargin) {
+  DivergenceOptions options;  // patience 3, margin 2 %
+  DivergenceState state;
+  auto observe = [&](double loss, double at) {
+    return ObserveMonitoredLoss(options, loss, {at}, &state);
+  };
+  EXPECT_FALSE(observe(1.0, 0));
+  EXPECT_FALSE(observe(0.9, 1));   // new best
+  EXPECT_FALSE(observe(0.91, 2));
+  EXPECT_FALSE(observe(0.95, 3));  // two since the best
+  EXPECT_FALSE(observe(0.8, 4));   // a new best starts the count again
+  EXPECT_FALSE(observe(std::nan(""), 5));  // not evaluated: ignored
+  EXPECT_FALSE(observe(0.801, 6));
+  EXPECT_FALSE(observe(0.802, 7));
+  EXPECT_FALSE(observe(0.803, 8)) << "three without a new best, but within 2 %: scatter";
+  EXPECT_FALSE(observe(0.79, 9));
+  EXPECT_FALSE(observe(0.9, 10));
+  EXPECT_FALSE(observe(0.79, 11));  // back to the best's level, not below it
+  EXPECT_TRUE(observe(0.9, 12)) << "an oscillation: the last three average 9 % above the best";
+  EXPECT_EQ(state.best, std::vector<double>{9});
+  EXPECT_EQ(state.reverts, 1);
+  EXPECT_EQ(state.damping, 0.5);
+  EXPECT_FALSE(observe(0.85, 13)) << "measured again after the revert: counting restarts";
+  EXPECT_FALSE(observe(0.95, 14));
+  EXPECT_TRUE(observe(1.2, 15)) << "a steady rise";
+  EXPECT_EQ(state.damping, 0.25);
+  options.patience = 0;
+  EXPECT_FALSE(observe(100, 16)) << "patience 0: off";
 }
 
 class LineSearchTest : public ::testing::TestWithParam<ceres::LineSearchDirectionType> {};

@@ -5,8 +5,9 @@
 
 namespace ivory {
 
-PhotoCostFunction::PhotoCostFunction(SceneEvaluator* evaluator, int photo)
-    : evaluator_(evaluator), photo_(photo) {
+PhotoCostFunction::PhotoCostFunction(SceneEvaluator* evaluator, int photo,
+                                     std::array<double, kLossBatches>* batch_sink)
+    : evaluator_(evaluator), photo_(photo), batch_sink_(batch_sink) {
   for (const ParameterBlock& block : evaluator_->layout().blocks()) AddParameterBlock(block.size);
   SetNumResiduals(1);
 }
@@ -21,6 +22,7 @@ bool PhotoCostFunction::Evaluate(double const* const* parameters, double* residu
   // Cheap when Ceres' EvaluationCallback has already moved the scene to this point.
   if (u != evaluator_->Unconstrained()) evaluator_->SetUnconstrained(u.data());
   const PhotoEvaluation e = evaluator_->EvaluatePhoto(photo_, jacobians != nullptr);
+  if (batch_sink_) *batch_sink_ = e.batch_loss;
   if (!std::isfinite(e.loss)) return false;
   const double r = std::sqrt(e.loss);
   residuals[0] = r;

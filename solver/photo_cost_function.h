@@ -12,7 +12,10 @@ namespace ivory {
 
 class PhotoCostFunction : public ceres::DynamicCostFunction {
  public:
-  PhotoCostFunction(SceneEvaluator* evaluator, int photo);
+  // `batch_sink`, when not null, receives the batch losses of every evaluation (the Problem's
+  // record of the last evaluation's per-batch terms, for common-random-number comparisons).
+  PhotoCostFunction(SceneEvaluator* evaluator, int photo,
+                    std::array<double, kLossBatches>* batch_sink = nullptr);
 
   bool Evaluate(double const* const* parameters, double* residuals,
                 double** jacobians) const override;
@@ -20,6 +23,7 @@ class PhotoCostFunction : public ceres::DynamicCostFunction {
  private:
   SceneEvaluator* evaluator_;
   int photo_;
+  std::array<double, kLossBatches>* batch_sink_;
 };
 
 // Deforms the dentin meshes (and sets every medium) once per evaluation point, before Ceres

@@ -72,9 +72,11 @@ PhotoProblem::PhotoProblem(SceneEvaluator* evaluator, const std::vector<int>& tr
     pointers.push_back(u_.data() + b.offset);
     problem_->AddParameterBlock(pointers.back(), b.size);
   }
-  for (int photo : training) {
-    residuals_.push_back(problem_->AddResidualBlock(new PhotoCostFunction(evaluator_, photo),
-                                                    nullptr, pointers));
+  last_batch_losses_.resize(training.size());  // never resized again: the sinks point into it
+  for (size_t i = 0; i < training.size(); ++i) {
+    residuals_.push_back(problem_->AddResidualBlock(
+        new PhotoCostFunction(evaluator_, training[i], &last_batch_losses_[i]), nullptr,
+        pointers));
   }
 }
 

@@ -7,6 +7,7 @@
 
 #include <ceres/ceres.h>
 
+#include <array>
 #include <memory>
 #include <string>
 #include <vector>
@@ -37,6 +38,11 @@ class PhotoProblem {
   ceres::Problem* problem() { return problem_.get(); }
   std::vector<double>& u() { return u_; }
   const std::vector<ceres::ResidualBlockId>& residuals() const { return residuals_; }
+  // Per training photo (in the order given), the batch losses (PhotoEvaluation::batch_loss) of
+  // its residual block's last evaluation.
+  const std::vector<std::array<double, kLossBatches>>& last_batch_losses() const {
+    return last_batch_losses_;
+  }
 
   // Holds every block outside `groups` constant; returns the free blocks' storage. With
   // `phase_manifolds`, the phase scalars of free media are held by a ceres::SubsetManifold
@@ -52,6 +58,7 @@ class PhotoProblem {
   std::unique_ptr<SceneUpdateCallback> callback_;
   std::unique_ptr<ceres::Problem> problem_;
   std::vector<ceres::ResidualBlockId> residuals_;
+  std::vector<std::array<double, kLossBatches>> last_batch_losses_;
 };
 
 }  // namespace ivory

@@ -74,7 +74,9 @@ PhotoEvaluation SceneEvaluator::EvaluatePhoto(int index, bool gradient, bool kee
     const Rgb ref(photo.image.pixels[3 * p], photo.image.pixels[3 * p + 1],
                   photo.image.pixels[3 * p + 2]);
     const Rgb diff = rendered[p] - ref;
-    sum += diff.square().sum();
+    const double term = diff.square().sum();
+    sum += term;
+    result.batch_loss[p % kLossBatches] += term / normaliser_;
     adjoint[p] = 2.0 * diff / normaliser_;
   }
   result.loss = sum / normaliser_;

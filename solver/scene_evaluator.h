@@ -5,6 +5,7 @@
 #ifndef IVORY_SOLVER_SCENE_EVALUATOR_H_
 #define IVORY_SOLVER_SCENE_EVALUATOR_H_
 
+#include <array>
 #include <memory>
 #include <mutex>
 #include <vector>
@@ -30,8 +31,14 @@ struct SceneEvaluatorOptions {
   bool dentin_interface_term = true;
 };
 
+// The loss is also summed in this many interleaved pixel batches (pixel p in batch p mod K):
+// their spread estimates the Monte Carlo standard error of a loss, or of a change of the loss
+// under common random numbers (Gauss–Newton's step test), from one render.
+constexpr int kLossBatches = 16;
+
 struct PhotoEvaluation {
   double loss = 0;                        // ρ_i
+  std::array<double, kLossBatches> batch_loss{};  // ρ_i's terms by batch (they sum to ρ_i)
   std::vector<double> gradient_u;         // ∂ρ_i/∂u when requested
   std::vector<double> gradient_physical;  // ∂ρ_i/∂x (physical values) when requested
   std::vector<Rgb> rendered;              // C^A, when requested

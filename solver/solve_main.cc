@@ -83,6 +83,20 @@ DEFINE_double(gn_hold_below_z, 0,
 DEFINE_int32(hessian_spp, 64,
              "gauss_newton: samples per pixel of each of the two Jacobian renders per training "
              "photo that estimate the Gauss-Newton matrix at the start of each stage.");
+DEFINE_bool(gn_step_test, true,
+            "gauss_newton: take a step only when the training loss at the candidate, rendered "
+            "with the step's own seeds (common random numbers), did not rise beyond its standard "
+            "error; otherwise halve it (up to 3 times) and shrink later steps (a trust region).");
+DEFINE_double(max_sigma_t_change, ivory::PhysicalStepLimits().sigma_t_relative,
+              "gauss_newton: largest relative change of an extinction sigma_t in one step.");
+DEFINE_double(max_one_minus_albedo_change, ivory::PhysicalStepLimits().one_minus_albedo_relative,
+              "gauss_newton: largest relative change of 1 - albedo in one step.");
+DEFINE_double(max_surface_mm, ivory::PhysicalStepLimits().surface_mm,
+              "gauss_newton: largest motion of a dentin vertex in one step, mm.");
+DEFINE_int32(divergence_patience, ivory::DivergenceOptions().patience,
+             "When the held-out loss rises this many evaluations running (and ends 2 % above "
+             "its best), go back to the best iterate and halve the steps (0: off; needs "
+             "--holdout).");
 DEFINE_int32(minibatch, 0, "Adam: photos per step (0: all training photos).");
 DEFINE_int32(checkpoint_every, 5, "Write fit.json and solver_state.json every N iterations.");
 DEFINE_int32(holdout_every, 1, "Evaluate the held-out photos every N iterations.");
@@ -244,6 +258,12 @@ int Main() {
       {!(FLAGS_gn_max_step > 0), "--gn_max_step > 0", FLAGS_gn_max_step},
       {!(FLAGS_gn_hold_below_z >= 0), "--gn_hold_below_z >= 0", FLAGS_gn_hold_below_z},
       {FLAGS_hessian_spp < 1, "--hessian_spp >= 1", double(FLAGS_hessian_spp)},
+      {!(FLAGS_max_sigma_t_change > 0), "--max_sigma_t_change > 0", FLAGS_max_sigma_t_change},
+      {!(FLAGS_max_one_minus_albedo_change > 0), "--max_one_minus_albedo_change > 0",
+       FLAGS_max_one_minus_albedo_change},
+      {!(FLAGS_max_surface_mm > 0), "--max_surface_mm > 0", FLAGS_max_surface_mm},
+      {FLAGS_divergence_patience < 0, "--divergence_patience >= 0",
+       double(FLAGS_divergence_patience)},
   };
   std::string out_of_range;
   for (const auto& r : ranges) {
@@ -319,6 +339,11 @@ int Main() {
   fopts.gauss_newton.average_tail = FLAGS_average_tail;
   fopts.hessian_spp = FLAGS_hessian_spp;
   fopts.hessian_hold_below_z = FLAGS_gn_hold_below_z;
+  fopts.step_test = FLAGS_gn_step_test;
+  fopts.step_limits.sigma_t_relative = FLAGS_max_sigma_t_change;
+  fopts.step_limits.one_minus_albedo_relative = FLAGS_max_one_minus_albedo_change;
+  fopts.step_limits.surface_mm = FLAGS_max_surface_mm;
+  fopts.divergence.patience = FLAGS_divergence_patience;
   fopts.checkpoint_every = FLAGS_checkpoint_every;
   fopts.holdout_every = FLAGS_holdout_every;
   fopts.out_dir = FLAGS_out;
@@ -390,8 +415,9 @@ int Main() {
   if (std::isfinite(last.holdout_loss)) {
     std::printf("; held-out loss %.4e -> %.4e", first.holdout_loss, last.holdout_loss);
   }
-  std::printf("; %d iterations in %.1f s\nwrote %s/fit.json, convergence.csv, convergence.png%s\n",
-              last.iteration, last.seconds, FLAGS_out.c_str(),
+  std::printf("; %d iterations in %.1f s\nsafeguards: %s\nwrote %s/fit.json, convergence.csv, convergence.png%s\n",
+              last.iteration, last.seconds, session.safeguards().ToString().c_str(),
+              FLAGS_out.c_str(),
               FLAGS_compare ? ", compare/*.png" : "");
   return 0;
 }
