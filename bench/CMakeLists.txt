@@ -12,3 +12,13 @@ target_link_libraries(recovery_study PRIVATE ivory_solver ivory_render ivory_dat
 add_test(NAME recovery_study_quick
          COMMAND ${CMAKE_CURRENT_SOURCE_DIR}/recovery_study_test.sh $<TARGET_FILE:recovery_study>)
 set_tests_properties(recovery_study_quick PROPERTIES TIMEOUT 600)
+
+# The robustness suite (issue 14): ivory_solve's defaults on problems they were not tuned on.
+add_executable(robustness_suite robustness_suite.cc)
+target_link_libraries(robustness_suite PRIVATE ivory_solver ivory_render ivory_data ivory_model gflags glog::glog)
+target_compile_definitions(robustness_suite PRIVATE IVORY_SOLVE_PATH="$<TARGET_FILE:ivory_solve>")
+add_dependencies(robustness_suite ivory_solve)
+add_test(NAME robustness_suite_quick
+         COMMAND robustness_suite --quick --standard_errors=false --threads=2
+                 --out=${CMAKE_CURRENT_BINARY_DIR}/robustness_quick)
+set_tests_properties(robustness_suite_quick PROPERTIES TIMEOUT 600)
