@@ -29,6 +29,7 @@
 #include "data/scene.h"
 #include "data/scene_parameters.h"
 #include "data/synthetic_capture.h"
+#include "model/constants.h"
 #include "model/parameter_layout.h"
 #include "render/renderer.h"
 #include "render/volume_path_tracer.h"
@@ -44,7 +45,6 @@ constexpr int kSpp = 4;
 constexpr int kCaptureWidth = 128;
 constexpr int kCaptureHeight = 96;
 constexpr uint64_t kSeed = 1;
-constexpr double kPi = 3.14159265358979323846;
 // Rays per thread and batch of the raw Embree measurement.
 constexpr int kRawRaysPerThread = 1 << 16;
 

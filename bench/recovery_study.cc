@@ -98,11 +98,6 @@ std::string Fmt(const char* format, double v) {
   return buf;
 }
 
-uint64_t ImageSeed(uint64_t seed, size_t image) {  // as ivory_synth: independent per photo
-  const uint64_t s = seed * 0x9E3779B97F4A7C15ULL + 2 * image + 1;
-  return s == 0 ? 1 : s;
-}
-
 // Sets g_stop_requested when the budget is spent, so that FitSession checkpoints and returns
 // at the end of the iteration in progress; clears it again when the run is over.
 class BudgetWatchdog {
@@ -188,7 +183,7 @@ bool MakeCapture(const std::string& name, const SyntheticCaptureOptions& o, int 
     RenderOptions ro;
     ro.spp = photo_spp;
     ro.max_depth = o.max_depth;
-    ro.seed = ImageSeed(o.seed, i);
+    ro.seed = PhotoRenderSeed(o.seed, i);
     ro.threads = cfg.threads;
     const Image image = renderer->Render(photo.camera_index, photo.light_index, ro);
     if (!WriteExr(ResolvePath(dir, photo.file), image, error)) return false;

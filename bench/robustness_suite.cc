@@ -218,11 +218,6 @@ void ReplaceToothGeometry(const SuiteCase& c, Tooth* tooth) {
   tooth->dentin_modes = StretchModes(dentin, centre, 0.25);
 }
 
-uint64_t ImageSeed(uint64_t seed, size_t image) {
-  const uint64_t s = seed * 0x9E3779B97F4A7C15ULL + 2 * image + 1;
-  return s == 0 ? 1 : s;
-}
-
 bool BuildCase(const SuiteCase& c, const std::string& dir, std::string* holdout_light,
                std::string* error) {
   SyntheticCaptureOptions o;
@@ -268,7 +263,7 @@ bool BuildCase(const SuiteCase& c, const std::string& dir, std::string* holdout_
     RenderOptions ro;
     ro.spp = FLAGS_photo_spp;
     ro.max_depth = o.max_depth;
-    ro.seed = ImageSeed(o.seed, i);
+    ro.seed = PhotoRenderSeed(o.seed, i);
     ro.threads = FLAGS_threads;
     const Image image = renderer->Render(photo.camera_index, photo.light_index, ro);
     if (!WriteExr(ResolvePath(dir, photo.file), image, error)) return false;

@@ -51,13 +51,6 @@ int Fail(const std::string& message) {
   return 2;
 }
 
-// Per-image render seed: distinct images get independent sample streams, so the Monte Carlo
-// noise of two photos of one camera is not correlated.
-uint64_t ImageSeed(uint64_t seed, size_t image) {
-  const uint64_t s = seed * 0x9E3779B97F4A7C15ULL + 2 * image + 1;
-  return s == 0 ? 1 : s;  // 0 would mean "the scene's seed"
-}
-
 int Main() {
   if (FLAGS_out.empty()) return Fail("--out is required");
   SyntheticCaptureOptions o;
@@ -108,11 +101,11 @@ int Main() {
     RenderOptions ro;
     ro.spp = FLAGS_spp;
     ro.max_depth = FLAGS_max_depth;
-    ro.seed = ImageSeed(FLAGS_seed, i);
+    ro.seed = PhotoRenderSeed(FLAGS_seed, i);
     ro.threads = FLAGS_threads;
     Image image = renderer->Render(photo.camera_index, photo.light_index, ro);
     if (FLAGS_noise) {
-      AddSensorNoise(&image, FLAGS_noise_gain, FLAGS_noise_read, ImageSeed(~FLAGS_seed, i));
+      AddSensorNoise(&image, FLAGS_noise_gain, FLAGS_noise_read, PhotoRenderSeed(~FLAGS_seed, i));
     }
     if (!WriteExr(ResolvePath(FLAGS_out, photo.file), image, &error)) return Fail(error);
     bar.Update(static_cast<long>(i + 1));

@@ -137,6 +137,11 @@ bool SameFiles(const Scene& a, const Scene& b, std::string* error) {
 
 }  // namespace
 
+uint64_t PhotoRenderSeed(uint64_t seed, size_t image) {
+  const uint64_t s = seed * 0x9E3779B97F4A7C15ULL + 2 * image + 1;
+  return s == 0 ? 1 : s;
+}
+
 double PerturbationUniform(uint64_t seed, uint64_t stream, uint64_t parameter, int channel) {
   uint64_t h = SplitMix64(seed);
   h = SplitMix64(h ^ stream);

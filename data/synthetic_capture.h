@@ -39,6 +39,7 @@
 #ifndef IVORY_DATA_SYNTHETIC_CAPTURE_H_
 #define IVORY_DATA_SYNTHETIC_CAPTURE_H_
 
+#include <cstddef>
 #include <cstdint>
 #include <string>
 
@@ -94,6 +95,12 @@ Image RasteriseMask(const Scene& scene, int camera_index, bool occlusion = true)
 // per pixel and channel; deterministic for a seed. gain: photo-electrons per unit of linear
 // value; read: standard deviation of the read noise in linear units.
 void AddSensorNoise(Image* image, double gain, double read, uint64_t seed);
+
+// The render seed of photo `image` of a capture with seed `seed` (ivory_synth's photos, the
+// studies' and the robustness suite's): distinct photos get independent sample streams, so the
+// Monte Carlo noise of two photos of one camera is not correlated. Never 0 (0 means "the scene's
+// seed" to the renderer).
+uint64_t PhotoRenderSeed(uint64_t seed, size_t image);
 
 // The hash-uniform of the truth perturbation: in [-1, 1], a pure function of its arguments.
 double PerturbationUniform(uint64_t seed, uint64_t stream, uint64_t parameter, int channel);

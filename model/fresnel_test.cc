@@ -4,10 +4,12 @@
 
 #include <cmath>
 
+#include "model/constants.h"
+
 namespace ivory {
 namespace {
 
-constexpr double kDegree = 3.14159265358979323846 / 180.0;
+constexpr double kDegree = kPi / 180.0;
 
 TEST(FresnelTest, NormalIncidence) {
   // ((eta - 1) / (eta + 1))^2.

@@ -3,11 +3,12 @@
 #include <algorithm>
 #include <cmath>
 
+#include "model/constants.h"
 #include "model/frame.h"
 
 namespace ivory {
 namespace {
-constexpr double kTwoPi = 2.0 * 3.14159265358979323846;
+constexpr double kTwoPi = 2.0 * kPi;
 }  // namespace
 
 double HenyeyGreenstein(double mu, double g) {

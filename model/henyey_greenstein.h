@@ -7,12 +7,13 @@
 
 #include <Eigen/Core>
 
+#include "model/constants.h"
 #include "model/medium.h"
 #include "model/rgb.h"
 
 namespace ivory {
 
-constexpr double kInvFourPi = 0.25 / 3.14159265358979323846;
+constexpr double kInvFourPi = 0.25 / kPi;
 
 // fHG(mu, g) = (1 - g^2) / (4 pi (1 + g^2 - 2 g mu)^{3/2}), |g| < 1.
 double HenyeyGreenstein(double mu, double g);
@@ -42,7 +43,9 @@ struct PhaseSample {
 // Spectral MIS direction sampling (ARCHITECTURE.md §4): channel j = floor(3 u_channel), lobe 1
 // with probability beta_j (u_lobe < beta_j) else lobe 2, mu from that lobe's HG (u_mu),
 // phi = 2 pi u_phi; the direction is built around `incoming` (unit propagation direction
-// before scattering). The path weight for channel c is value_c / pdf.
+// before scattering). value_c / pdf is the weight of this one vertex for channel c (the dentin
+// interface term's continuation uses it); the tracer's paths are weighted by the path-level
+// channel mixture instead (ARCHITECTURE.md §4).
 PhaseSample SampleTwoLobe(const TwoLobePhase& p, const Eigen::Vector3d& incoming, double u_channel,
                           double u_lobe, double u_mu, double u_phi);
 

@@ -8,10 +8,12 @@
 #include <random>
 #include <vector>
 
+#include "model/constants.h"
+
 namespace ivory {
 namespace {
 
-constexpr double kTwoPi = 2.0 * 3.14159265358979323846;
+constexpr double kTwoPi = 2.0 * kPi;
 // chi-square critical value for 19 degrees of freedom at p = 1e-4 (upper tail).
 constexpr double kChi2Critical19 = 50.80;
 constexpr int kBins = 20;

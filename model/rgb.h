@@ -9,9 +9,6 @@ namespace ivory {
 
 using Rgb = Eigen::Array3d;
 
-inline double MaxComponent(const Rgb& c) { return c.maxCoeff(); }
-inline double Average(const Rgb& c) { return c.mean(); }
-
 }  // namespace ivory
 
 #endif  // IVORY_MODEL_RGB_H_

@@ -47,11 +47,6 @@ class PathScore {
 class GradientAccumulator {
  public:
   explicit GradientAccumulator(int size = 0) : values_(size, 0.0), touched_flag_(size, 0) {}
-  void Resize(int size) {
-    values_.assign(size, 0.0);
-    touched_flag_.assign(size, 0);
-    touched_.clear();
-  }
   void Add(int index, double v) {
     if (!touched_flag_[index]) {
       touched_flag_[index] = 1;

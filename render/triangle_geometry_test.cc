@@ -8,6 +8,8 @@
 #include <limits>
 #include <random>
 
+#include "model/constants.h"
+
 namespace ivory {
 namespace {
 
@@ -15,7 +17,6 @@ using Eigen::Vector3d;
 using Feature = ClosestPointResult::Feature;
 
 constexpr double kInf = std::numeric_limits<double>::infinity();
-constexpr double kPi = 3.14159265358979323846;
 
 // Deterministic random helpers (fixed seeds, so failures reproduce).
 class Rng {

@@ -15,6 +15,7 @@
 #include <thread>
 
 #include "model/absorption_lookup.h"
+#include "model/constants.h"
 #include "model/fresnel.h"
 #include "model/frame.h"
 #include "model/henyey_greenstein.h"
@@ -24,7 +25,6 @@ namespace ivory {
 namespace {
 
 constexpr double kInfinity = std::numeric_limits<double>::infinity();
-constexpr double kPi = 3.14159265358979323846;
 // Rays leave a surface at this distance (mm) to step over float self-intersections.
 constexpr double kRayEpsilon = 1e-4;
 // Boundary events per path before it is abandoned (guards against broken meshes).

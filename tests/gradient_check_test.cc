@@ -9,6 +9,7 @@
 #include <cmath>
 #include <memory>
 
+#include "model/constants.h"
 #include "solver/photo_cost_function.h"
 #include "solver/scene_evaluator.h"
 #include "tests/test_scenes.h"
@@ -20,8 +21,6 @@ using testing::LookAtCamera;
 using testing::MakeBox;
 using testing::MakeMedium;
 using testing::MakeSphere;
-
-constexpr double kPi = 3.14159265358979323846;
 
 // Per-vertex spherical UVs around the origin.
 void AddSphericalUvs(TriangleMesh* mesh) {

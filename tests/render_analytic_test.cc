@@ -10,6 +10,7 @@
 #include <limits>
 #include <string>
 
+#include "model/constants.h"
 #include "model/fresnel.h"
 #include "render/renderer.h"
 #include "tests/test_scenes.h"
@@ -35,7 +36,6 @@ using testing::RenderStatistics;
 constexpr int kRenders = 64;
 constexpr int kSpp = 32;
 
-constexpr double kPi = 3.14159265358979323846;
 constexpr double kInf = std::numeric_limits<double>::infinity();
 
 void Report(const char* name, const ReferenceComparison& r) {
