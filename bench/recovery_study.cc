@@ -20,13 +20,11 @@
 #include <atomic>
 #include <chrono>
 #include <cmath>
-#include <condition_variable>
 #include <cstdio>
 #include <ctime>
 #include <limits>
 #include <map>
 #include <memory>
-#include <mutex>
 #include <set>
 #include <sstream>
 #include <string>
@@ -97,35 +95,6 @@ std::string Fmt(const char* format, double v) {
   std::snprintf(buf, sizeof(buf), format, v);
   return buf;
 }
-
-// Sets g_stop_requested when the budget is spent, so that FitSession checkpoints and returns
-// at the end of the iteration in progress; clears it again when the run is over.
-class BudgetWatchdog {
- public:
-  explicit BudgetWatchdog(double seconds)
-      : thread_([this, seconds] {
-          std::unique_lock<std::mutex> lock(mutex_);
-          if (!cv_.wait_for(lock, std::chrono::duration<double>(seconds),
-                            [this] { return done_; })) {
-            g_stop_requested.store(true);
-          }
-        }) {}
-  ~BudgetWatchdog() {
-    {
-      std::lock_guard<std::mutex> lock(mutex_);
-      done_ = true;
-    }
-    cv_.notify_all();
-    thread_.join();
-    g_stop_requested.store(false);
-  }
-
- private:
-  std::mutex mutex_;
-  std::condition_variable cv_;
-  bool done_ = false;
-  std::thread thread_;
-};
 
 struct StudyConfig {
   bool quick = false;
@@ -420,9 +389,12 @@ bool RunSession(const Capture& c, const Scene& start, const std::string& optimiz
   fo.holdout_every = cfg.holdout_every;
   fo.out_dir = dir;
   fo.progress = false;
+  fo.max_seconds = budget;  // ends the run as a stop request would, with the tail average
   *session = std::make_unique<FitSession>(start, evaluator->get(), c.training, c.holdout, fo);
-  BudgetWatchdog watchdog(budget);
-  return (*session)->Run(interrupted, error);
+  if (!(*session)->Run(interrupted, error)) return false;
+  // Only the budget may stop a study run early (there is no signal handler here).
+  CHECK(!*interrupted || (*session)->stop_reason() == StopReason::kTimeBudget);
+  return true;
 }
 
 // Runs `optimizer` until the budget is spent. A Ceres line search that stops early (its

@@ -4,6 +4,7 @@
 
 #include <algorithm>
 #include <cmath>
+#include <sstream>
 #include <numeric>
 
 #include "render/path_sampler.h"
@@ -51,7 +52,20 @@ int AdamMinimizer::FirstAveragedStep() const {
   return FirstAveragedIteration(options_.average_tail, options_.max_iterations);
 }
 
-void AdamMinimizer::Minimize(AdamState* state) {
+MinimizerSummary AdamMinimizer::Minimize(AdamState* state) {
+  MinimizerSummary summary;
+  auto finish = [&](MinimizerTermination why) {
+    summary.termination = why;
+    std::ostringstream m;
+    m << "Adam: " << summary.iterations << " step(s)"
+      << (why == MinimizerTermination::kCompleted      ? ", completed"
+          : why == MinimizerTermination::kStoppedByCaller ? ", stopped by the caller"
+                                                         : ": nothing to fit")
+      << ", cost " << summary.first_cost << " -> " << summary.last_cost;
+    if (summary.skipped > 0) m << ", " << summary.skipped << " non-finite step(s) skipped";
+    summary.message = m.str();
+    return summary;
+  };
   if (state->m.empty()) state->m.assign(num_scalars_, 0.0);
   if (state->v.empty()) state->v.assign(num_scalars_, 0.0);
   CHECK_EQ(static_cast<int>(state->m.size()), num_scalars_);
@@ -73,8 +87,9 @@ void AdamMinimizer::Minimize(AdamState* state) {
     bool reverted = false;
     // ---- Divergence: back to the best monitored iterate, with a damped learning rate and the
     // moments cleared (they point the way the run diverged).
-    if (monitored_loss &&
-        ObserveMonitoredLoss(options_.divergence, monitored_loss(), current(), &state->divergence)) {
+    const MonitoredLoss monitored = monitored_loss ? monitored_loss() : MonitoredLoss{NAN, 0};
+    if (ObserveMonitoredLoss(options_.divergence, monitored.loss, monitored.standard_error,
+                             current(), &state->divergence)) {
       const std::vector<double>& best = state->divergence.best;
       CHECK_EQ(static_cast<int>(best.size()), num_scalars_);
       int i = 0;
@@ -147,9 +162,13 @@ void AdamMinimizer::Minimize(AdamState* state) {
       }
     }
     state->iteration = t + 1;
-    if (after_step && !after_step(info, *state)) return;
+    if (summary.iterations++ == 0) summary.first_cost = info.cost;
+    summary.last_cost = info.cost;
+    summary.skipped += info.skipped;
+    if (after_step && !after_step(info, *state)) return finish(MinimizerTermination::kStoppedByCaller);
   }
   ApplyAverage(*state);
+  return finish(MinimizerTermination::kCompleted);
 }
 
 void AdamMinimizer::ApplyAverage(const AdamState& state) {

@@ -12,6 +12,7 @@
 #include <vector>
 
 #include "solver/divergence_monitor.h"
+#include "solver/minimizer_summary.h"
 
 namespace ivory {
 
@@ -71,12 +72,12 @@ class AdamMinimizer {
   std::function<bool(const AdamIteration&, const AdamState&)> after_step;
   // After before_evaluation: the loss to watch for divergence at the current iterate (NaN when
   // not evaluated at this step); unset: no divergence detection.
-  std::function<double()> monitored_loss;
+  std::function<MonitoredLoss()> monitored_loss;
 
   // Runs until options.max_iterations steps have been taken in total (counting `state`'s);
   // then, with averaging, stores the iterate average in the blocks. Returns early (iterate in
   // the blocks, average in `state`) when after_step asks to stop.
-  void Minimize(AdamState* state);
+  MinimizerSummary Minimize(AdamState* state);
 
   // First 0-based step whose resulting iterate enters the average.
   int FirstAveragedStep() const;

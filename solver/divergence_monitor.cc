@@ -4,7 +4,7 @@
 
 namespace ivory {
 
-bool ObserveMonitoredLoss(const DivergenceOptions& options, double loss,
+bool ObserveMonitoredLoss(const DivergenceOptions& options, double loss, double standard_error,
                           const std::vector<double>& point, DivergenceState* state) {
   if (!std::isfinite(loss) || options.patience <= 0) return false;
   if (!state->has_best || loss < state->best_loss) {
@@ -21,7 +21,10 @@ bool ObserveMonitoredLoss(const DivergenceOptions& options, double loss,
   if (static_cast<int>(state->recent.size()) < options.patience) return false;
   double mean = 0;
   for (double v : state->recent) mean += v / state->recent.size();
-  if (mean <= state->best_loss * (1 + options.margin)) return false;
+  const double rise = mean - state->best_loss;
+  if (rise <= options.margin * state->best_loss || rise <= options.sds * standard_error) {
+    return false;
+  }
   state->recent.clear();
   state->damping *= options.damping;
   ++state->reverts;

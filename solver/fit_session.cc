@@ -75,14 +75,22 @@ std::vector<bool> FitSession::FreeMaskOfAllStages() const {
   return mask;
 }
 
-double FitSession::HoldoutLoss() {
-  if (holdout_.empty()) return kNaN;
+double FitSession::HoldoutLoss() { return HoldoutLossWithError().loss; }
+
+MonitoredLoss FitSession::HoldoutLossWithError() {
+  if (holdout_.empty()) return {kNaN, 0};
   const uint64_t seed = evaluator_->options().render.seed;
   evaluator_->set_seed(base_seed_);
+  std::array<double, kLossBatches> batches{};
   double sum = 0;
-  for (int i : holdout_) sum += evaluator_->EvaluatePhoto(i, false).loss;
+  for (int i : holdout_) {
+    const PhotoEvaluation e = evaluator_->EvaluatePhoto(i, false);
+    sum += e.loss;
+    for (int b = 0; b < kLossBatches; ++b) batches[b] += e.batch_loss[b];
+  }
   evaluator_->set_seed(seed);
-  return sum * evaluator_->normaliser() / holdout_normaliser_;
+  const double scale = evaluator_->normaliser() / holdout_normaliser_;
+  return {sum * scale, scale * BatchSumStandardError(batches)};
 }
 
 void FitSession::AppendRow(int stage, double train_loss, double holdout_loss,
@@ -304,47 +312,52 @@ bool FitSession::Run(bool* interrupted, std::string* error) {
   return Checkpoint(error);
 }
 
-double FitSession::BeginStochasticStep(int stage, int t) {
+double FitSession::BeginStochasticStep(int stage, int t, double* holdout_se) {
   // Fresh Monte Carlo seeds every iteration: the gradient noise averages out.
   evaluator_->SetUnconstrained(problem_->u().data());
   const bool evaluate_holdout = options_.holdout_every > 0 && t % options_.holdout_every == 0;
-  const double holdout = evaluate_holdout ? HoldoutLoss() : kNaN;
+  const MonitoredLoss h = evaluate_holdout ? HoldoutLossWithError() : MonitoredLoss{kNaN, 0};
+  const double holdout = h.loss;
+  *holdout_se = h.standard_error;
   evaluator_->set_seed(base_seed_ + 1000003u * (stage + 1) + 2u * t + 1u);
   return holdout;
 }
 
-bool FitSession::EndStochasticStep(int stage, int step, int steps_done, double train,
-                                   double holdout, bool skipped, const std::string& progress_note,
-                                   int first, ProgressBar* bar, bool* write_failed,
-                                   bool* interrupted, std::string* error) {
-  state_.stage_iteration = steps_done;
+bool FitSession::StopDue() {
+  if (g_stop_requested.load()) {
+    stop_reason_ = StopReason::kStopRequest;
+  } else if (options_.max_seconds > 0 &&
+             std::chrono::duration<double>(std::chrono::steady_clock::now() - start_).count() >=
+                 options_.max_seconds) {
+    stop_reason_ = StopReason::kTimeBudget;
+  }
+  return stop_reason_ != StopReason::kNone;
+}
+
+FitSession::StepEnd FitSession::EndStochasticStep(int stage, const StepRecord& r,
+                                                  ProgressBar* bar, std::string* error) {
+  state_.stage_iteration = r.steps_done;
   // The parameters this step's loss was evaluated at (the Problem holds the stepped ones).
-  AppendRow(stage, train, holdout, evaluator_->Unconstrained());
+  AppendRow(stage, r.train, r.holdout, evaluator_->Unconstrained());
   ++state_.iteration;
-  if (skipped) {
-    LOG(WARNING) << "iteration " << step << ": non-finite loss or gradient; step skipped";
+  if (r.skipped) {
+    LOG(WARNING) << "iteration " << r.step << ": non-finite loss or gradient; step skipped";
   }
   if (options_.progress) {
     char per_it[32];
-    std::snprintf(per_it, sizeof(per_it), " %.2f s/it", bar->Elapsed() / (steps_done - first));
-    bar->Update(steps_done, "loss " + FormatLoss(train) +
-                                (std::isfinite(holdout) ? " held-out " + FormatLoss(holdout) : "") +
-                                progress_note + per_it);
+    std::snprintf(per_it, sizeof(per_it), " %.2f s/it", bar->Elapsed() / (r.steps_done - r.first));
+    bar->Update(r.steps_done, "loss " + FormatLoss(r.train) +
+                                  (std::isfinite(r.holdout) ? " held-out " + FormatLoss(r.holdout)
+                                                            : "") +
+                                  r.note + per_it);
   }
   // The evaluator follows the stepped parameters so that checkpoints write them.
   evaluator_->SetUnconstrained(problem_->u().data());
-  const bool stop = g_stop_requested.load();
+  const bool stop = StopDue();
   if (stop || state_.iteration % options_.checkpoint_every == 0) {
-    if (!Checkpoint(error)) {
-      *write_failed = true;
-      return false;
-    }
+    if (!Checkpoint(error)) return StepEnd::kWriteFailed;
   }
-  if (stop) {
-    *interrupted = true;
-    return false;
-  }
-  return true;
+  return stop ? StepEnd::kStop : StepEnd::kContinue;
 }
 
 bool FitSession::RunAdamStage(int stage, bool* interrupted, std::string* error) {
@@ -359,25 +372,46 @@ bool FitSession::RunAdamStage(int stage, bool* interrupted, std::string* error) 
   ProgressBar bar("stage " + std::to_string(stage + 1) + " adam", fs.iterations);
   const int first = state_.stage_iteration;  // a resumed stage starts part way
   double holdout = kNaN;
-  bool write_failed = false;
-  minimizer.before_evaluation = [&](int t) { holdout = BeginStochasticStep(stage, t); };
-  minimizer.monitored_loss = [&] { return holdout; };
+  StepEnd end = StepEnd::kContinue;
+  double holdout_se = 0;
+  minimizer.before_evaluation = [&](int t) { holdout = BeginStochasticStep(stage, t, &holdout_se); };
+  minimizer.monitored_loss = [&] { return MonitoredLoss{holdout, holdout_se}; };
   minimizer.after_step = [&](const AdamIteration& it, const AdamState& s) {
     state_.adam = s;
     safeguards_.reverts += it.reverted;
+    StepRecord r;
+    r.step = it.iteration;
+    r.steps_done = s.iteration;
+    r.first = first;
+    r.train = 2 * it.cost;
     // A reverted step's held-out loss belongs to the point it left, not to the logged one.
-    return EndStochasticStep(stage, it.iteration, s.iteration, 2 * it.cost,
-                             it.reverted ? kNaN : holdout, it.skipped,
-                             it.reverted ? " (diverged: back to best)" : "", first, &bar,
-                             &write_failed, interrupted, error);
+    r.holdout = it.reverted ? kNaN : holdout;
+    r.skipped = it.skipped;
+    if (it.reverted) r.note = " (diverged: back to best)";
+    end = EndStochasticStep(stage, r, &bar, error);
+    return end == StepEnd::kContinue;
   };
   state_.adam.iteration = state_.stage_iteration;
-  minimizer.Minimize(&state_.adam);
-  if (*interrupted && options_.average_on_stop) minimizer.ApplyAverage(state_.adam);
+  const MinimizerSummary summary = minimizer.Minimize(&state_.adam);
+  return EndStochasticStage(stage, summary, end, [&] { minimizer.ApplyAverage(state_.adam); },
+                            interrupted);
+}
+
+bool FitSession::EndStochasticStage(int stage, const MinimizerSummary& summary, StepEnd end,
+                                    const std::function<void()>& apply_average,
+                                    bool* interrupted) {
+  if (options_.progress) std::fputc('\n', stderr);
+  LOG(INFO) << "stage " << stage + 1 << ": " << summary.message;
+  if (end == StepEnd::kWriteFailed) return false;
+  if (summary.termination == MinimizerTermination::kStoppedByCaller) {
+    *interrupted = true;
+    LOG(INFO) << "stage " << stage + 1 << " stopped: "
+              << (stop_reason_ == StopReason::kTimeBudget ? "time budget spent" : "stop request");
+    if (options_.average_on_stop) apply_average();
+  }
   // A completed stage leaves the iterate average in the blocks: the evaluator follows.
   evaluator_->SetUnconstrained(problem_->u().data());
-  if (options_.progress) std::fputc('\n', stderr);
-  return !write_failed;
+  return true;
 }
 
 Eigen::MatrixXd FitSession::GaussNewtonMatrix(int stage, const std::vector<int>& scalars) const {
@@ -487,20 +521,18 @@ bool FitSession::RunGaussNewtonStage(int stage, bool* interrupted, std::string* 
       evaluator_->SetUnconstrained(evaluated.data());  // the logged row is the evaluated point
       double sum = 0;
       for (double v : d) sum += v;
-      double ss = 0;
-      for (double v : d) ss += (v - sum / kLossBatches) * (v - sum / kLossBatches);
-      // Var(Σ_b d_b) = K Var(d_b); costs are ½ ρ.
-      *change = 0.5 * sum;
-      *se = 0.5 * std::sqrt(kLossBatches * ss / (kLossBatches - 1));
+      *change = 0.5 * sum;  // costs are ½ ρ
+      *se = 0.5 * BatchSumStandardError(d);
       return finite && std::isfinite(sum);
     };
   }
   ProgressBar bar("stage " + std::to_string(stage + 1) + " gauss_newton", fs.iterations);
   const int first = state_.stage_iteration;
   double holdout = kNaN;
-  bool write_failed = false;
-  minimizer.before_evaluation = [&](int t) { holdout = BeginStochasticStep(stage, t); };
-  minimizer.monitored_loss = [&] { return holdout; };
+  StepEnd end = StepEnd::kContinue;
+  double holdout_se = 0;
+  minimizer.before_evaluation = [&](int t) { holdout = BeginStochasticStep(stage, t, &holdout_se); };
+  minimizer.monitored_loss = [&] { return MonitoredLoss{holdout, holdout_se}; };
   minimizer.after_step = [&](const GaussNewtonIteration& it, const GaussNewtonState& s) {
     state_.gauss_newton = s;
     safeguards_.rejected_steps += it.rejections;
@@ -515,17 +547,22 @@ bool FitSession::RunGaussNewtonStage(int stage, bool* interrupted, std::string* 
                   it.admissibility_halvings > 0 ? " (shrunk: dentin)" : "",
                   it.no_step ? " (rejected)" : it.rejections > 0 ? " (shrunk: loss)" : "",
                   it.reverted ? " (diverged: back to best)" : "");
-    return EndStochasticStep(stage, it.iteration, s.iteration, 2 * it.cost,
-                             it.reverted ? kNaN : holdout, it.skipped, step, first, &bar,
-                             &write_failed, interrupted, error);
+    StepRecord r;
+    r.step = it.iteration;
+    r.steps_done = s.iteration;
+    r.first = first;
+    r.train = 2 * it.cost;
+    r.holdout = it.reverted ? kNaN : holdout;
+    r.skipped = it.skipped;
+    r.note = step;
+    end = EndStochasticStep(stage, r, &bar, error);
+    return end == StepEnd::kContinue;
   };
   state_.gauss_newton.iteration = state_.stage_iteration;
-  minimizer.Minimize(&state_.gauss_newton);
+  const MinimizerSummary summary = minimizer.Minimize(&state_.gauss_newton);
   LOG(INFO) << "stage " << stage + 1 << " safeguards so far: " << safeguards_.ToString();
-  if (*interrupted && options_.average_on_stop) minimizer.ApplyAverage(state_.gauss_newton);
-  evaluator_->SetUnconstrained(problem_->u().data());
-  if (options_.progress) std::fputc('\n', stderr);
-  return !write_failed;
+  return EndStochasticStage(
+      stage, summary, end, [&] { minimizer.ApplyAverage(state_.gauss_newton); }, interrupted);
 }
 
 namespace {
@@ -589,7 +626,7 @@ bool FitSession::RunLineSearchStage(int stage, bool* interrupted, std::string* e
                      (std::isfinite(holdout) ? " held-out " + FormatLoss(holdout) : "") + " step " +
                      FormatLoss(s.step_size));
     }
-    const bool stop = g_stop_requested.load();
+    const bool stop = StopDue();
     if (stop || (s.iteration > 0 && state_.iteration % options_.checkpoint_every == 0)) {
       if (!Checkpoint(error)) {
         write_failed = true;

@@ -5,6 +5,7 @@
 
 #include <atomic>
 #include <chrono>
+#include <functional>
 #include <memory>
 #include <string>
 #include <vector>
@@ -62,6 +63,10 @@ struct FitOptions {
   // (and checkpoint) the average of the tail so far instead of the last iterate. For runs cut
   // by a time budget (the recovery study); such a checkpoint does not resume bit for bit.
   bool average_on_stop = false;
+  // Wall-clock budget of one Run call, seconds (0: none). When it is spent the session ends as
+  // on a stop request: at the end of the iteration in progress, checkpointed, *interrupted set,
+  // stop_reason() kTimeBudget.
+  double max_seconds = 0;
 
   // ---- Safeguards (issue 14): a default solve must not make a fit worse.
   // Gauss–Newton takes a step only when the training loss at the candidate, rendered with the
@@ -95,6 +100,9 @@ struct SafeguardCounts {
   std::string ToString() const;   // one line
 };
 
+// Why a Run ended before its schedule did.
+enum class StopReason { kNone, kStopRequest, kTimeBudget };
+
 class FitSession {
  public:
   // `original`: the scene as loaded (fit.json is written from it); `evaluator`: the working
@@ -111,18 +119,35 @@ class FitSession {
   std::vector<double> final_physical() const;
   std::vector<bool> FreeMaskOfAllStages() const;
   double HoldoutLoss();  // at the evaluator's current parameters and base seed
+  // The same, with its Monte Carlo standard error from the spread of the pixel batches.
+  MonitoredLoss HoldoutLossWithError();
   const SafeguardCounts& safeguards() const { return safeguards_; }
+  StopReason stop_reason() const { return stop_reason_; }
 
  private:
   bool RunAdamStage(int stage, bool* interrupted, std::string* error);
   // The stochastic minimisers' hooks. Before step t: the evaluator at the Problem's values,
-  // the held-out loss when due (returned, NaN otherwise), fresh seeds. After a step (cost =
-  // ½ ρ, so train = ρ): log, progress, checkpoint, stop request; false stops the minimiser.
-  double BeginStochasticStep(int stage, int t);
-  bool EndStochasticStep(int stage, int step, int steps_done, double train, double holdout,
-                         bool skipped, const std::string& progress_note, int first,
-                         ProgressBar* bar, bool* write_failed, bool* interrupted,
-                         std::string* error);
+  // the held-out loss when due (returned, NaN otherwise), fresh seeds.
+  double BeginStochasticStep(int stage, int t, double* holdout_se);
+  // After a step (cost = ½ ρ, so train = ρ): log, progress, checkpoint, stop request and time
+  // budget.
+  struct StepRecord {
+    int step = 0;        // the step's index in the stage
+    int steps_done = 0;  // steps of the stage completed, this one included
+    int first = 0;       // the stage's first step in this Run (a resumed stage starts part way)
+    double train = 0, holdout = 0;
+    bool skipped = false;
+    std::string note;    // appended to the progress line
+  };
+  enum class StepEnd { kContinue, kStop, kWriteFailed };  // kStop: checkpointed, stop_reason_
+  StepEnd EndStochasticStep(int stage, const StepRecord& record, ProgressBar* bar,
+                            std::string* error);
+  // A stop request or a spent time budget (sets stop_reason_).
+  bool StopDue();
+  // After Minimize: logs the summary; on an early stop sets *interrupted and (average_on_stop)
+  // applies the tail average; the evaluator follows the blocks. False when a checkpoint failed.
+  bool EndStochasticStage(int stage, const MinimizerSummary& summary, StepEnd end,
+                          const std::function<void()>& apply_average, bool* interrupted);
   bool RunGaussNewtonStage(int stage, bool* interrupted, std::string* error);
   // The Gauss–Newton matrix of the cost ½ Σ ρ_i over the active scalars (layout indices), in
   // physical values (the minimiser applies dx/du).
@@ -152,6 +177,7 @@ class FitSession {
   uint64_t base_seed_ = 1;
   int last_checkpoint_iteration_ = -1;
   SafeguardCounts safeguards_;
+  StopReason stop_reason_ = StopReason::kNone;
 };
 
 }  // namespace ivory

@@ -5,6 +5,7 @@
 #include <Eigen/Dense>
 #include <algorithm>
 #include <cmath>
+#include <sstream>
 
 #include "solver/adam_minimizer.h"
 
@@ -68,10 +69,23 @@ bool GaussNewtonMinimizer::RegularisedInverse(const Eigen::MatrixXd& h,
   return true;
 }
 
-void GaussNewtonMinimizer::Minimize(GaussNewtonState* state) {
+MinimizerSummary GaussNewtonMinimizer::Minimize(GaussNewtonState* state) {
+  MinimizerSummary summary;
+  auto finish = [&](MinimizerTermination why) {
+    summary.termination = why;
+    std::ostringstream m;
+    m << "Gauss-Newton: " << summary.iterations << " step(s)"
+      << (why == MinimizerTermination::kCompleted      ? ", completed"
+          : why == MinimizerTermination::kStoppedByCaller ? ", stopped by the caller"
+                                                         : ": nothing to fit")
+      << ", cost " << summary.first_cost << " -> " << summary.last_cost;
+    if (summary.skipped > 0) m << ", " << summary.skipped << " non-finite step(s) skipped";
+    summary.message = m.str();
+    return summary;
+  };
   const std::vector<double*> scalars = ActiveScalars();
   const int n = num_active_;
-  if (n == 0) return;
+  if (n == 0) return finish(MinimizerTermination::kNothingToFit);
   if (state->averaged > 0 && state->iteration - state->averaged < FirstAveragedStep()) {
     state->averaged = 0;
     state->average.clear();
@@ -116,8 +130,9 @@ void GaussNewtonMinimizer::Minimize(GaussNewtonState* state) {
     info.iteration = t;
     if (before_evaluation) before_evaluation(t);
     // ---- Divergence: back to the best monitored iterate, with damped steps from there.
-    if (monitored_loss &&
-        ObserveMonitoredLoss(options_.divergence, monitored_loss(), current(), &state->divergence)) {
+    const MonitoredLoss monitored = monitored_loss ? monitored_loss() : MonitoredLoss{NAN, 0};
+    if (ObserveMonitoredLoss(options_.divergence, monitored.loss, monitored.standard_error,
+                             current(), &state->divergence)) {
       CHECK_EQ(state->divergence.best.size(), size_t(n));
       for (int a = 0; a < n; ++a) *scalars[a] = state->divergence.best[a];
       info.reverted = true;
@@ -221,8 +236,10 @@ void GaussNewtonMinimizer::Minimize(GaussNewtonState* state) {
         const bool evaluated = candidate_loss_change(&change, &se);
         info.loss_change = change;
         info.loss_change_se = se;
-        const bool accept = evaluated && std::isfinite(change) &&
-                            change <= options_.acceptance_sds * std::max(se, 0.0);
+        const bool accept =
+            evaluated && std::isfinite(change) &&
+            change <= std::max(options_.acceptance_sds * std::max(se, 0.0),
+                               options_.acceptance_relative * std::abs(cost));
         if (accept) {
           if (trial == 0) state->trust = std::min(1.0, 2 * state->trust);
           break;
@@ -248,9 +265,13 @@ void GaussNewtonMinimizer::Minimize(GaussNewtonState* state) {
       }
     }
     state->iteration = t + 1;
-    if (after_step && !after_step(info, *state)) return;
+    if (summary.iterations++ == 0) summary.first_cost = info.cost;
+    summary.last_cost = info.cost;
+    summary.skipped += info.skipped;
+    if (after_step && !after_step(info, *state)) return finish(MinimizerTermination::kStoppedByCaller);
   }
   ApplyAverage(*state);
+  return finish(MinimizerTermination::kCompleted);
 }
 
 void GaussNewtonMinimizer::ApplyAverage(const GaussNewtonState& state) {

@@ -27,6 +27,7 @@
 #include <vector>
 
 #include "solver/divergence_monitor.h"
+#include "solver/minimizer_summary.h"
 
 namespace ivory {
 
@@ -50,6 +51,13 @@ struct GaussNewtonOptions {
   // fraction of the step tried (the trust) halves on every rejection and doubles, up to 1,
   // after a step accepted at the first try: a stochastic trust region.
   double acceptance_sds = 1.0;
+  // ... or by more than this fraction of the current cost. The test's loss is the image pass's
+  // (C − K)², whose expectation also holds the render's variance, which moves with the
+  // parameters; near the optimum a Gauss–Newton step changes the loss by less than that bias, so
+  // without this tolerance the test blocks the small steps that converge (measured: 6-8 % σt
+  // errors instead of < 5 % on tests/recovery_test.cc's sphere at 8 spp). A step that overshoots
+  // raises the loss by far more (the runs: 10x in 10 steps).
+  double acceptance_relative = 0.02;
   int max_rejections = 3;
   double min_trust = 1.0 / 1024;
   // A is estimated again (compute_information) when an active scalar has moved more than this
@@ -124,12 +132,12 @@ class GaussNewtonMinimizer {
   std::function<bool(double* change, double* standard_error)> candidate_loss_change;
   // After before_evaluation: the loss to watch for divergence at the current point (NaN when not
   // evaluated at this step). Unset: no divergence detection.
-  std::function<double()> monitored_loss;
+  std::function<MonitoredLoss()> monitored_loss;
   std::function<void(int iteration)> before_evaluation;
   std::function<bool(const GaussNewtonIteration&, const GaussNewtonState&)> after_step;
 
   // As AdamMinimizer::Minimize.
-  void Minimize(GaussNewtonState* state);
+  MinimizerSummary Minimize(GaussNewtonState* state);
   int FirstAveragedStep() const;
   void ApplyAverage(const GaussNewtonState& state);  // as AdamMinimizer::ApplyAverage
   int num_active() const { return num_active_; }

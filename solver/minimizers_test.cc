@@ -630,7 +630,7 @@ TEST(GaussNewtonMinimizerTest, GoesBackToTheBestIterateWhenTheMonitoredLossKeeps
   gn.compute_information = [&] { return Eigen::MatrixXd(0.05 * q.Hessian()); };
   auto f = [&] { return q.NoiseFreeLoss(); };
   const double start = f();
-  gn.monitored_loss = f;
+  gn.monitored_loss = [&] { return MonitoredLoss{f(), 0.0}; };
   int reverts = 0;
   gn.after_step = [&](const GaussNewtonIteration& it, const GaussNewtonState&) {
     reverts += it.reverted;
@@ -657,7 +657,7 @@ TEST(AdamMinimizerTest, GoesBackToTheBestIterateWhenTheMonitoredLossKeepsRising)
   adam.monitored_loss = [&] {
     double cost = 0;
     p.problem.Evaluate(ceres::Problem::EvaluateOptions(), &cost, nullptr, nullptr, nullptr);
-    return cost;
+    return MonitoredLoss{cost, 0.0};
   };
   int reverts = 0;
   adam.after_step = [&](const AdamIteration& it, const AdamState&) {
@@ -675,7 +675,7 @@ TEST(DivergenceMonitorTest, RevertsWhenTheLossesSinceTheBestAverageBeyondTheMarg
   DivergenceOptions options;  // patience 3, margin 2 %
   DivergenceState state;
   auto observe = [&](double loss, double at) {
-    return ObserveMonitoredLoss(options, loss, {at}, &state);
+    return ObserveMonitoredLoss(options, loss, 0.0, {at}, &state);
   };
   EXPECT_FALSE(observe(1.0, 0));
   EXPECT_FALSE(observe(0.9, 1));   // new best
@@ -697,8 +697,49 @@ TEST(DivergenceMonitorTest, RevertsWhenTheLossesSinceTheBestAverageBeyondTheMarg
   EXPECT_FALSE(observe(0.95, 14));
   EXPECT_TRUE(observe(1.2, 15)) << "a steady rise";
   EXPECT_EQ(state.damping, 0.25);
+  // A rise within 3 standard errors of the loss is noise, however large against the margin.
+  EXPECT_FALSE(ObserveMonitoredLoss(options, 1.0, 0.1, {16}, &state));
+  EXPECT_FALSE(ObserveMonitoredLoss(options, 1.1, 0.1, {17}, &state));
+  EXPECT_FALSE(ObserveMonitoredLoss(options, 1.1, 0.1, {18}, &state)) << "mean 1.07: < 0.85 + 0.3";
+  EXPECT_TRUE(ObserveMonitoredLoss(options, 1.5, 0.1, {19}, &state)) << "mean 1.23: > 0.85 + 0.3";
   options.patience = 0;
   EXPECT_FALSE(observe(100, 16)) << "patience 0: off";
+}
+
+// Issue 15: Minimize says why it returned (as Ceres' Solver::Summary does).
+TEST(MinimizerSummaryTest, SaysWhyMinimizeReturned) {
+  NoisyQuadratic q;
+  GaussNewtonOptions options;
+  options.max_iterations = 10;
+  GaussNewtonMinimizer gn(&q.problem, {q.x.data()}, q.residuals, {true, true, true}, options);
+  gn.compute_information = [&] { return q.Hessian(); };
+  GaussNewtonState state;
+  gn.after_step = [](const GaussNewtonIteration& it, const GaussNewtonState&) {
+    return it.iteration < 3;
+  };
+  MinimizerSummary s = gn.Minimize(&state);
+  EXPECT_EQ(s.termination, MinimizerTermination::kStoppedByCaller);
+  EXPECT_EQ(s.iterations, 4);
+  EXPECT_EQ(s.first_cost, 0.5 * (1.0 + 4.0 + 0.25));
+  EXPECT_LT(s.last_cost, s.first_cost);
+  EXPECT_NE(s.message.find("stopped by the caller"), std::string::npos) << s.message;
+  gn.after_step = nullptr;
+  s = gn.Minimize(&state);  // resumed: the remaining 6 steps
+  EXPECT_EQ(s.termination, MinimizerTermination::kCompleted);
+  EXPECT_EQ(s.iterations, 6);
+  GaussNewtonMinimizer none(&q.problem, {q.x.data()}, q.residuals, {false, false, false}, options);
+  GaussNewtonState none_state;
+  EXPECT_EQ(none.Minimize(&none_state).termination, MinimizerTermination::kNothingToFit);
+
+  AnalyticProblem p;
+  AdamOptions adam_options;
+  adam_options.max_iterations = 5;
+  AdamMinimizer adam(&p.problem, {p.x.data(), p.x.data() + 2}, p.residuals, adam_options);
+  p.x[0] = std::nan("");
+  AdamState adam_state;
+  s = adam.Minimize(&adam_state);
+  EXPECT_EQ(s.termination, MinimizerTermination::kCompleted);
+  EXPECT_EQ(s.skipped, 5);
 }
 
 class LineSearchTest : public ::testing::TestWithParam<ceres::LineSearchDirectionType> {};

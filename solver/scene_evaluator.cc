@@ -1,5 +1,7 @@
 #include "solver/scene_evaluator.h"
 
+#include <cmath>
+
 #include <glog/logging.h>
 
 #include <algorithm>
@@ -59,6 +61,14 @@ void SceneEvaluator::SetUnconstrained(const double* u) {
     }
   }
   u_ = std::move(new_u);
+}
+
+double BatchSumStandardError(const std::array<double, kLossBatches>& batches) {
+  double mean = 0;
+  for (double v : batches) mean += v / kLossBatches;
+  double ss = 0;
+  for (double v : batches) ss += (v - mean) * (v - mean);
+  return std::sqrt(kLossBatches * ss / (kLossBatches - 1));
 }
 
 PhotoEvaluation SceneEvaluator::EvaluatePhoto(int index, bool gradient, bool keep_render) const {

@@ -36,6 +36,9 @@ struct SceneEvaluatorOptions {
 // under common random numbers (Gauss–Newton's step test), from one render.
 constexpr int kLossBatches = 16;
 
+// The standard error of Σ_b x_b for K exchangeable batch sums: sqrt(K · sample variance).
+double BatchSumStandardError(const std::array<double, kLossBatches>& batches);
+
 struct PhotoEvaluation {
   double loss = 0;                        // ρ_i
   std::array<double, kLossBatches> batch_loss{};  // ρ_i's terms by batch (they sum to ρ_i)

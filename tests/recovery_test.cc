@@ -160,5 +160,44 @@ TEST(RecoveryTest, GaussNewtonRecoversEnamelExtinctionAndAlbedo) {
   ExpectLossDecreased(capture, session);
 }
 
+// Issue 15: FitOptions::max_seconds ends a run as a stop request does (the study's budget): at the
+// end of the iteration in progress, checkpointed, with the reason, and the run resumes to the
+// same end as a run that was never stopped.
+TEST(RecoveryTest, TimeBudgetStopsAfterTheIterationInProgressAndResumes) {
+  TempDir dir("recovery-budget"), straight_dir("recovery-budget-straight");
+  SceneEvaluatorOptions eo;
+  eo.render.spp = 4;
+  eo.render.seed = 7;
+  const Scene capture = MakeCapture();
+  FitOptions options = EnamelOnly(Optimizer::kGaussNewton, 4, dir.path());
+  options.hessian_spp = 8;
+  options.max_seconds = 1e-9;  // spent before the first step ends
+  SceneEvaluator evaluator(capture, eo);
+  FitSession session(evaluator.scene(), &evaluator, {0, 1, 2}, {3}, options);
+  bool interrupted = false;
+  std::string error;
+  ASSERT_TRUE(session.Run(&interrupted, &error)) << error;
+  EXPECT_TRUE(interrupted);
+  EXPECT_EQ(session.stop_reason(), StopReason::kTimeBudget);
+  ASSERT_EQ(session.rows().size(), 1u) << "one iteration, then the checkpoint";
+
+  options.max_seconds = 0;
+  options.resume = true;
+  SceneEvaluator resumed_evaluator(capture, eo);
+  FitSession resumed(resumed_evaluator.scene(), &resumed_evaluator, {0, 1, 2}, {3}, options);
+  ASSERT_TRUE(resumed.Run(&interrupted, &error)) << error;
+  EXPECT_FALSE(interrupted);
+  EXPECT_EQ(resumed.stop_reason(), StopReason::kNone);
+
+  FitOptions straight_options = options;
+  straight_options.resume = false;
+  straight_options.out_dir = straight_dir.path();
+  SceneEvaluator straight_evaluator(capture, eo);
+  FitSession straight(straight_evaluator.scene(), &straight_evaluator, {0, 1, 2}, {3},
+                      straight_options);
+  ASSERT_TRUE(straight.Run(&interrupted, &error)) << error;
+  EXPECT_EQ(resumed.final_physical(), straight.final_physical());
+}
+
 }  // namespace
 }  // namespace ivory
