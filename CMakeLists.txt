@@ -10,6 +10,21 @@ endif()
 set(CMAKE_EXPORT_COMPILE_COMMANDS ON)
 add_compile_options(-Wall -Wextra -Wno-unused-parameter)
 
+# AddressSanitizer + UndefinedBehaviorSanitizer build of everything but the benchmarks
+# (scripts/sanitize.sh, run by the test command). UB aborts the test that hits it.
+option(IVORY_SANITIZE "Build with -fsanitize=address,undefined" OFF)
+option(IVORY_FUZZ "Build the libFuzzer targets in fuzz/ (clang only)" OFF)
+if(IVORY_FUZZ)
+  add_compile_options(-fsanitize=fuzzer-no-link,address,undefined -fno-sanitize-recover=undefined
+                      -fno-omit-frame-pointer -g)
+  add_link_options(-fsanitize=address,undefined)
+endif()
+if(IVORY_SANITIZE)
+  add_compile_options(-fsanitize=address,undefined -fno-sanitize-recover=undefined
+                      -fno-omit-frame-pointer -g)
+  add_link_options(-fsanitize=address,undefined)
+endif()
+
 find_package(Eigen3 3.3 REQUIRED NO_MODULE)
 find_package(nlohmann_json 3 REQUIRED)
 find_package(assimp REQUIRED)
@@ -69,4 +84,9 @@ add_subdirectory(data)
 add_subdirectory(render)
 add_subdirectory(solver)
 add_subdirectory(tests)
-add_subdirectory(bench)
+if(IVORY_FUZZ)
+  add_subdirectory(fuzz)
+endif()
+if(NOT IVORY_SANITIZE AND NOT IVORY_FUZZ)
+  add_subdirectory(bench)  # timings and long studies: not what a sanitizer build is for
+endif()

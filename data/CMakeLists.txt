@@ -1,5 +1,1 @@
 ivory_module(data ivory_model nlohmann_json::nlohmann_json assimp::assimp PkgConfig::OIIO)
-if(EXISTS ${CMAKE_CURRENT_SOURCE_DIR}/synth_main.cc)
-  add_executable(ivory_synth synth_main.cc)
-  target_link_libraries(ivory_synth PRIVATE ivory_data ivory_render gflags glog::glog)
-endif()

@@ -299,11 +299,19 @@ bool ReadObj(const std::string& path, const std::string& text, TriangleMesh* mes
 }
 
 // PLY and STL through Assimp (float precision is inherent in both formats in practice).
-bool ReadWithAssimp(const std::string& path, TriangleMesh* mesh, std::string* error) {
+// From memory (the bytes of `path`, format named by `ext`), so that files and fuzzed inputs take
+// the same path.
+bool ReadWithAssimp(const std::string& path, const std::string& bytes, const std::string& ext,
+                    TriangleMesh* mesh, std::string* error) {
+  if (bytes.empty()) {
+    *error = path + ": empty mesh file";
+    return false;
+  }
   Assimp::Importer importer;
   // No normal generation, no winding flip: the file's orientation is the contract.
-  const aiScene* scene =
-      importer.ReadFile(path, aiProcess_Triangulate | aiProcess_JoinIdenticalVertices);
+  const aiScene* scene = importer.ReadFileFromMemory(
+      bytes.data(), bytes.size(), aiProcess_Triangulate | aiProcess_JoinIdenticalVertices,
+      ext.c_str() + 1);
   if (scene == nullptr) {
     *error = path + ": cannot read mesh: " + importer.GetErrorString();
     return false;
@@ -545,20 +553,22 @@ bool LoadMesh(const std::string& path, TriangleMesh* mesh, std::string* error) {
     *error = path + ": is a directory, not a mesh file";
     return false;
   }
+  std::string bytes;
+  if (!ReadFile(path, &bytes, error)) return false;
+  return ParseMesh(path, bytes, mesh, error);
+}
+
+bool ParseMesh(const std::string& path, const std::string& bytes, TriangleMesh* mesh,
+               std::string* error) {
+  const std::string ext = LowerExtension(path);
   TriangleMesh m;
   if (ext == ".obj") {
-    std::string text;
-    if (!ReadFile(path, &text, error)) return false;
-    if (!ReadObj(path, text, &m, error)) return false;
+    if (!ReadObj(path, bytes, &m, error)) return false;
+  } else if (ext == ".ply" || ext == ".stl") {
+    if (!ReadWithAssimp(path, bytes, ext, &m, error)) return false;
   } else {
-    // Assimp's own message for an unreadable file is vague; check we can open it first.
-    std::ifstream probe(path, std::ios::binary);
-    if (!probe) {
-      *error = path + ": cannot open: " + std::strerror(errno);
-      return false;
-    }
-    probe.close();
-    if (!ReadWithAssimp(path, &m, error)) return false;
+    *error = path + ": unsupported mesh format '" + ext + "' (expected .obj, .ply or .stl)";
+    return false;
   }
   WeldVertices(&m);
   *mesh = std::move(m);

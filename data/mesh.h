@@ -24,6 +24,9 @@ struct TriangleMesh {
 // Reads an OBJ, PLY or STL file. Vertices at identical positions (and UVs) are joined, so an
 // STL triangle soup becomes an indexed mesh. Returns false and sets *error (naming the file).
 bool LoadMesh(const std::string& path, TriangleMesh* mesh, std::string* error);
+// The same from the file's bytes; `path` names the source and its extension the format.
+bool ParseMesh(const std::string& path, const std::string& bytes, TriangleMesh* mesh,
+               std::string* error);
 
 // Writes a Wavefront OBJ (with `vt` when the mesh has UVs). Atomic: temporary file + rename.
 bool WriteObj(const std::string& path, const TriangleMesh& mesh, std::string* error);

@@ -138,6 +138,11 @@ bool WriteSolverState(const std::string& path, const SolverState& state, std::st
 bool ReadSolverState(const std::string& path, SolverState* state, std::string* error) {
   std::string text;
   if (!ReadFile(path, &text, error)) return false;
+  return ParseSolverState(text, path, state, error);
+}
+
+bool ParseSolverState(const std::string& text, const std::string& path, SolverState* state,
+                      std::string* error) {
   try {
     const nlohmann::json j = nlohmann::json::parse(text);
     if (j.at("format") != "ivory.solver_state/1") {
@@ -175,6 +180,34 @@ bool ReadSolverState(const std::string& path, SolverState* state, std::string* e
       s.gauss_newton.trust = gn.value("trust", 1.0);
       s.gauss_newton.rejected = gn.value("rejected", 0);
       s.gauss_newton.divergence = DivergenceFromJson(gn);
+    }
+    // What the minimisers would otherwise CHECK on: a hand-edited or damaged state is refused
+    // here, with its key.
+    auto bad = [&](const char* key) {
+      *error = path + ": " + key + ": out of range or inconsistent";
+      return false;
+    };
+    if (s.stage < 0) return bad("stage");
+    if (s.iteration < 0 || s.stage_iteration < 0 || s.stage_iteration > s.iteration) {
+      return bad("iteration");
+    }
+    if (!(s.seconds >= 0)) return bad("seconds");
+    if (s.adam.iteration < 0 || s.adam.averaged < 0 || s.adam.m.size() != s.adam.v.size() ||
+        s.adam.moments_since < 0 || s.adam.moments_since > s.adam.iteration) {
+      return bad("adam");
+    }
+    const GaussNewtonState& gn = s.gauss_newton;
+    if (gn.iteration < 0 || gn.averaged < 0 || gn.estimates < 0 || gn.rejected < 0 ||
+        !(gn.trust > 0 && gn.trust <= 1)) {
+      return bad("gauss_newton");
+    }
+    const size_t n = gn.information_at.size();
+    if (!gn.information.empty() && n != 0 && gn.information.size() != n * n) {
+      return bad("gauss_newton.information");
+    }
+    const DivergenceState* const monitors[] = {&s.adam.divergence, &gn.divergence};
+    for (const DivergenceState* d : monitors) {
+      if (!(d->damping > 0 && d->damping <= 1) || d->reverts < 0) return bad("divergence");
     }
     *state = std::move(s);
     return true;

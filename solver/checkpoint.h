@@ -33,6 +33,9 @@ bool WriteFitScene(const std::string& dir, const Scene& scene, const ParameterLa
 
 bool WriteSolverState(const std::string& path, const SolverState& state, std::string* error);
 bool ReadSolverState(const std::string& path, SolverState* state, std::string* error);
+// The same from the file's text (`path` names it in messages).
+bool ParseSolverState(const std::string& text, const std::string& path, SolverState* state,
+                      std::string* error);
 
 }  // namespace ivory
 

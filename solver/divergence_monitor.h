@@ -2,8 +2,7 @@
 // photos at a fixed seed, so a deterministic function of the parameters) has not improved on its
 // best for `patience` evaluations and their mean exceeds the best by more than `margin` and by
 // more than `sds` standard errors of the loss (a fixed-seed loss at a few spp moves with the
-// parameters by its own noise: measured, a 2 % margin alone reverted a converging run 5 times in
-// 30 iterations on tests/recovery_test.cc's sphere). That
+// parameters by its own noise). That
 // catches a run that rises and one that oscillates between a good and a bad point (a step that
 // overshoots the minimum by a constant factor), while a converged run's scatter around its best
 // stays inside the margin. The caller then goes back to the best iterate and damps its steps
@@ -17,8 +16,13 @@ namespace ivory {
 
 struct DivergenceOptions {
   int patience = 3;      // evaluations without a new best; 0: off
-  double margin = 0.02;  // relative to the best loss
-  double sds = 3;        // standard errors of the monitored loss
+  // Relative to the best loss. 2 % reverted a converging run 5 times in 30 iterations on
+  // tests/recovery_test.cc's sphere at 8 spp; the robustness suite's incisor rose 55 % above its
+  // best after a matrix re-estimate, which 3 standard errors of the (pixel-batch) noise did not
+  // flag: that estimate counts the spread of the model's residuals over pixels, not only the
+  // render's noise.
+  double margin = 0.1;
+  double sds = 1;  // standard errors of the monitored loss
   double damping = 0.5;  // factor on the step (Gauss–Newton) or learning rate (Adam) per revert
 };
 

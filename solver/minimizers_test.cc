@@ -672,7 +672,9 @@ TEST(AdamMinimizerTest, GoesBackToTheBestIterateWhenTheMonitoredLossKeepsRising)
 }
 
 TEST(DivergenceMonitorTest, RevertsWhenTheLossesSinceTheBestAverageBeyondTheMargin) {
-  DivergenceOptions options;  // patience 3, margin 2 %
+  DivergenceOptions options;
+  options.margin = 0.02;
+  options.sds = 3;
   DivergenceState state;
   auto observe = [&](double loss, double at) {
     return ObserveMonitoredLoss(options, loss, 0.0, {at}, &state);

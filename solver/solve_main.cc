@@ -94,9 +94,11 @@ DEFINE_double(max_one_minus_albedo_change, ivory::PhysicalStepLimits().one_minus
 DEFINE_double(max_surface_mm, ivory::PhysicalStepLimits().surface_mm,
               "gauss_newton: largest motion of a dentin vertex in one step, mm.");
 DEFINE_int32(divergence_patience, ivory::DivergenceOptions().patience,
-             "When the held-out loss rises this many evaluations running (and ends 2 % above "
-             "its best), go back to the best iterate and halve the steps (0: off; needs "
-             "--holdout).");
+             "When the held-out loss has not improved on its best for this many evaluations and "
+             "their mean is --divergence_margin above it (and a standard error), go back to the "
+             "best iterate and halve the steps (0: off; needs --holdout).");
+DEFINE_double(divergence_margin, ivory::DivergenceOptions().margin,
+              "Relative rise of the held-out loss over its best that counts as divergence.");
 DEFINE_int32(minibatch, 0, "Adam: photos per step (0: all training photos).");
 DEFINE_int32(checkpoint_every, 5, "Write fit.json and solver_state.json every N iterations.");
 DEFINE_int32(holdout_every, 1, "Evaluate the held-out photos every N iterations.");
@@ -344,6 +346,7 @@ int Main() {
   fopts.step_limits.one_minus_albedo_relative = FLAGS_max_one_minus_albedo_change;
   fopts.step_limits.surface_mm = FLAGS_max_surface_mm;
   fopts.divergence.patience = FLAGS_divergence_patience;
+  fopts.divergence.margin = FLAGS_divergence_margin;
   fopts.checkpoint_every = FLAGS_checkpoint_every;
   fopts.holdout_every = FLAGS_holdout_every;
   fopts.out_dir = FLAGS_out;

@@ -1,3 +1,5 @@
+// In tests/ (integration): it checks the downsampled intrinsics with the renderer's camera model,
+// which data/ must not depend on.
 #include "data/downsample.h"
 
 #include <gtest/gtest.h>
