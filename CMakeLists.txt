@@ -19,6 +19,13 @@ if(IVORY_FUZZ)
                       -fno-omit-frame-pointer -g)
   add_link_options(-fsanitize=address,undefined)
 endif()
+if(IVORY_SANITIZE OR IVORY_FUZZ)
+  # Eigen assumes glibc's malloc is 16-byte aligned, except under ASan, where it switches to its
+  # own aligned allocator; Debian's (uninstrumented) Ceres allocates with plain malloc, and our
+  # code would then free those matrices with Eigen's allocator (an ASan report in every
+  # GradientChecker test). ASan's malloc is 16-byte aligned too: keep Eigen's assumption.
+  add_compile_definitions(EIGEN_MALLOC_ALREADY_ALIGNED=1)
+endif()
 if(IVORY_SANITIZE)
   add_compile_options(-fsanitize=address,undefined -fno-sanitize-recover=undefined
                       -fno-omit-frame-pointer -g)

@@ -37,6 +37,7 @@ done
 
 # ---- Runs.
 export ASAN_OPTIONS=${ASAN_OPTIONS:-detect_leaks=1}
+export LSAN_OPTIONS=${LSAN_OPTIONS:-suppressions=$PWD/scripts/lsan.supp:print_suppressions=0}
 status=0
 for t in "${targets[@]}"; do
   log="$build_dir/$t.log"
