@@ -4,7 +4,6 @@
 
 #include <algorithm>
 #include <cmath>
-#include <sstream>
 #include <numeric>
 
 #include "render/path_sampler.h"
@@ -54,18 +53,7 @@ int AdamMinimizer::FirstAveragedStep() const {
 
 MinimizerSummary AdamMinimizer::Minimize(AdamState* state) {
   MinimizerSummary summary;
-  auto finish = [&](MinimizerTermination why) {
-    summary.termination = why;
-    std::ostringstream m;
-    m << "Adam: " << summary.iterations << " step(s)"
-      << (why == MinimizerTermination::kCompleted      ? ", completed"
-          : why == MinimizerTermination::kStoppedByCaller ? ", stopped by the caller"
-                                                         : ": nothing to fit")
-      << ", cost " << summary.first_cost << " -> " << summary.last_cost;
-    if (summary.skipped > 0) m << ", " << summary.skipped << " non-finite step(s) skipped";
-    summary.message = m.str();
-    return summary;
-  };
+  auto finish = [&](MinimizerTermination why) { return FinishSummary("Adam", why, summary); };
   if (state->m.empty()) state->m.assign(num_scalars_, 0.0);
   if (state->v.empty()) state->v.assign(num_scalars_, 0.0);
   CHECK_EQ(static_cast<int>(state->m.size()), num_scalars_);

@@ -5,7 +5,6 @@
 #include <Eigen/Dense>
 #include <algorithm>
 #include <cmath>
-#include <sstream>
 
 #include "solver/adam_minimizer.h"
 
@@ -72,16 +71,7 @@ bool GaussNewtonMinimizer::RegularisedInverse(const Eigen::MatrixXd& h,
 MinimizerSummary GaussNewtonMinimizer::Minimize(GaussNewtonState* state) {
   MinimizerSummary summary;
   auto finish = [&](MinimizerTermination why) {
-    summary.termination = why;
-    std::ostringstream m;
-    m << "Gauss-Newton: " << summary.iterations << " step(s)"
-      << (why == MinimizerTermination::kCompleted      ? ", completed"
-          : why == MinimizerTermination::kStoppedByCaller ? ", stopped by the caller"
-                                                         : ": nothing to fit")
-      << ", cost " << summary.first_cost << " -> " << summary.last_cost;
-    if (summary.skipped > 0) m << ", " << summary.skipped << " non-finite step(s) skipped";
-    summary.message = m.str();
-    return summary;
+    return FinishSummary("Gauss-Newton", why, summary);
   };
   const std::vector<double*> scalars = ActiveScalars();
   const int n = num_active_;

@@ -21,6 +21,11 @@ struct MinimizerSummary {
   std::string message;                   // one line, for the log
 };
 
+// Sets `termination` and writes `message` ("Adam: 12 step(s), completed, cost a -> b"); returns
+// the summary, for a minimiser's return statements.
+MinimizerSummary FinishSummary(const char* minimizer, MinimizerTermination why,
+                               MinimizerSummary summary);
+
 }  // namespace ivory
 
 #endif  // IVORY_SOLVER_MINIMIZER_SUMMARY_H_
