@@ -1,7 +1,7 @@
 // The robustness suite of issue 14: synthetic problems that no default was tuned on, each solved
 // by `ivory_solve` with its default settings, and judged as a user would judge the result:
-//   * the held-out image error (held-out photos, rendered from the truth, against the fit's
-//     render at a fixed seed) must end below the start's;
+//   * the held-out image error (the error the parameters cause on the held-out photos, as the
+//     recovery study measures it) must end below the start's;
 //   * no iterate may leave the admissible set (every row of convergence.csv has the dentin
 //     inside the enamel) and fit.json must load (the scene validator's own test);
 //   * per case: the median parameter error per group against the truth, and how many of the
@@ -11,8 +11,9 @@
 #include <gflags/gflags.h>
 #include <glog/logging.h>
 
-#include <chrono>
+#include <array>
 #include <cctype>
+#include <chrono>
 #include <cmath>
 #include <cstdio>
 #include <cstdlib>
@@ -49,7 +50,10 @@ DEFINE_int32(photo_spp, 256, "Samples per pixel of the photos (rendered from the
 DEFINE_string(solve_flags, "",
               "Extra flags for every ivory_solve run (to compare settings against the defaults, "
               "e.g. --optimizer=adam).");
-DEFINE_int32(eval_spp, 64, "Samples per pixel of the held-out image-error renders.");
+DEFINE_int32(eval_spp, 1024,
+             "Samples per pixel of the held-out image-error renders (two renders of half each).");
+DEFINE_bool(judge_only, false,
+            "Judge the captures and fits already in --out (a previous run's) without solving.");
 
 namespace ivory {
 namespace {
@@ -72,10 +76,10 @@ struct SuiteCase {
   MediaPair truth, start;
   // Start = truth with σt x (1 + p) and 1 − α x (1 − p) (0: the start above / the literature).
   double perturb_start = 0;
-  std::string fit;         // --fit ("": ivory_solve's default)
-  std::string init;        // --init ("": default)
-  int iterations = 0;      // 0: ivory_solve's default
-  std::string what;        // one line for the table
+  std::string fit;     // --fit ("": ivory_solve's default)
+  std::string init;    // --init ("": default)
+  int iterations = 0;  // 0: ivory_solve's default
+  std::string what;    // one line for the table
 };
 
 Medium SingleLobe(const Rgb& sigma_t, const Rgb& albedo, double g = 0.4) {
@@ -136,8 +140,9 @@ std::vector<SuiteCase> AllCases() {
   SuiteCase incisor;
   incisor.name = "incisor";
   incisor.geometry = Geometry::kIncisor;
-  incisor.what = "ivory_synth incisor, literature start (the capture the old defaults were "
-                 "tuned on)";
+  incisor.what =
+      "ivory_synth incisor, literature start (the capture the old defaults were "
+      "tuned on)";
   cases.push_back(incisor);
   SuiteCase surface = incisor;
   surface.name = "incisor_surface";
@@ -206,8 +211,8 @@ void ReplaceToothGeometry(const SuiteCase& c, Tooth* tooth) {
     }
   }
   centre /= std::max(1, n);
-  const Eigen::Vector3d axes = c.geometry == Geometry::kBall ? Eigen::Vector3d(5, 5, 5)
-                                                             : Eigen::Vector3d(4.5, 5.5, 3.5);
+  const Eigen::Vector3d axes =
+      c.geometry == Geometry::kBall ? Eigen::Vector3d(5, 5, 5) : Eigen::Vector3d(4.5, 5.5, 3.5);
   const double dentin_fraction = 0.56;  // the issue's ball: 2.8 mm inside 5 mm
   TriangleMesh enamel = testing::MakeSphere(Eigen::Vector3d::Zero(), 1.0, 3);
   TriangleMesh dentin = enamel;
@@ -274,37 +279,93 @@ bool BuildCase(const SuiteCase& c, const std::string& dir, std::string* holdout_
 
 // ---- Judging a fit.
 
-// Σ of ρ over the held-out photos (normalised by their valid pixel-channels) at a fixed seed.
-bool HoldoutImageError(const std::string& scene_path, const std::string& holdout_light,
-                       double* error_out, std::string* error) {
-  Scene scene;
-  if (!LoadScene(scene_path, SceneLoadOptions(), &scene, error)) return false;
+// The error the parameters cause on the held-out photos, as the recovery study measures it:
+// the squared difference of the expected renders of the run and of the truth, estimated without
+// bias as Σ (f₁ − t₁)(f₂ − t₂) from two renders at two fixed seeds (each pair shares its seed,
+// which keeps the estimate's variance low), relative to Σ photo². A plain fixed-seed loss
+// against the photos is biased by the render's own variance, which moves with the parameters:
+// at 64 spp that bias was as large as the incisor's whole start-to-fit change.
+struct HoldoutRenders {
+  std::vector<std::array<std::vector<Rgb>, 2>> renders;  // per held-out photo, per seed
+  std::vector<const Photo*> photos;
+  Scene scene;  // keeps `photos` alive
+};
+
+bool RenderHoldout(const std::string& scene_path, const std::string& holdout_light,
+                   HoldoutRenders* out, std::string* error) {
+  if (!LoadScene(scene_path, SceneLoadOptions(), &out->scene, error)) return false;
   std::vector<int> holdout;
-  for (size_t i = 0; i < scene.images.size(); ++i) {
-    if (scene.images[i].light == holdout_light) holdout.push_back(static_cast<int>(i));
+  for (size_t i = 0; i < out->scene.images.size(); ++i) {
+    if (out->scene.images[i].light == holdout_light) holdout.push_back(static_cast<int>(i));
   }
+  constexpr uint64_t kSeeds[2] = {987654321ULL, 987654323ULL};  // not the photos' seeds
   SceneEvaluatorOptions eo;
-  eo.render.spp = FLAGS_eval_spp;
-  eo.render.seed = 987654321;
+  eo.render.spp = std::max(1, FLAGS_eval_spp / 2);
   eo.render.threads = FLAGS_threads;
-  SceneEvaluator evaluator(scene, eo);
-  evaluator.set_normaliser(std::max(1.0, evaluator.CountValid(holdout)));
-  double sum = 0;
-  for (int i : holdout) sum += evaluator.EvaluatePhoto(i, false).loss;
-  *error_out = sum;
+  SceneEvaluator evaluator(out->scene, eo);
+  for (int i : holdout) {
+    std::array<std::vector<Rgb>, 2> f;
+    for (int k = 0; k < 2; ++k) {
+      evaluator.set_seed(kSeeds[k]);
+      f[k] = evaluator.EvaluatePhoto(i, false, true).rendered;
+    }
+    out->renders.push_back(std::move(f));
+    out->photos.push_back(&out->scene.images[i]);
+  }
   return true;
+}
+
+struct ModelError {
+  double sq = NAN, sq_ref = NAN;  // Σ (f₁ − t₁)(f₂ − t₂) and Σ photo² (valid pixel-channels)
+  // Start-to-fit: Σ of the per-pixel-channel differences of the two estimates and its
+  // standard error (pixel-channels taken as independent).
+  double change = NAN, change_se = NAN;
+  double Relative() const { return std::sqrt(std::max(0.0, sq) / sq_ref); }
+};
+
+// Compares `start` and `fit` with `truth` (renders of the same held-out photos, same seeds).
+ModelError CompareWithTruth(const HoldoutRenders& truth, const HoldoutRenders& start,
+                            const HoldoutRenders& fit, ModelError* start_error) {
+  ModelError e;
+  e.sq = e.sq_ref = e.change = 0;
+  start_error->sq = start_error->sq_ref = 0;
+  double change_sq = 0, n = 0;
+  for (size_t i = 0; i < truth.renders.size(); ++i) {
+    const Photo& photo = *truth.photos[i];
+    const auto& t = truth.renders[i];
+    const auto& s = start.renders[i];
+    const auto& f = fit.renders[i];
+    CHECK(s[0].size() == t[0].size() && f[0].size() == t[0].size()) << "same held-out photos";
+    for (size_t p = 0; p < t[0].size(); ++p) {
+      if (!photo.mask.pixels.empty() && photo.mask.pixels[p] == 0) continue;
+      for (int ch = 0; ch < 3; ++ch) {
+        const double ref = photo.image.pixels[3 * p + ch];
+        const double mf = (f[0][p][ch] - t[0][p][ch]) * (f[1][p][ch] - t[1][p][ch]);
+        const double ms = (s[0][p][ch] - t[0][p][ch]) * (s[1][p][ch] - t[1][p][ch]);
+        e.sq += mf;
+        start_error->sq += ms;
+        e.sq_ref += ref * ref;
+        e.change += mf - ms;
+        change_sq += (mf - ms) * (mf - ms);
+        n += 1;
+      }
+    }
+  }
+  start_error->sq_ref = e.sq_ref;
+  e.change_se = n > 1 ? std::sqrt(std::max(0.0, change_sq - e.change * e.change / n)) : NAN;
+  return e;
 }
 
 struct CaseResult {
   bool solved = false, loads = false, admissible_iterates = true;
   int iterates = 0;
-  double start_error = NAN, fit_error = NAN, truth_error = NAN;
+  ModelError start_error, fit_error;
   std::map<std::string, double> median_error, start_median_error;
   int identified = -1, scalars = 0, within_10_percent = 0;
   double seconds = 0;
   std::string safeguards, message;
   bool Passed() const {
-    return solved && loads && admissible_iterates && fit_error < start_error;
+    return solved && loads && admissible_iterates && fit_error.sq < start_error.sq;
   }
 };
 
@@ -321,21 +382,35 @@ std::string Run(const std::string& command) {
 CaseResult RunCase(const SuiteCase& c, const std::string& dir) {
   CaseResult r;
   const auto start = std::chrono::steady_clock::now();
-  std::string holdout_light, error;
-  if (!BuildCase(c, dir + "/capture", &holdout_light, &error)) {
-    r.message = "capture: " + error;
-    return r;
+  std::string holdout_light, error, output;
+  if (FLAGS_judge_only) {
+    // A previous run's capture and fit: its solve.log holds ivory_solve's output.
+    Scene capture;
+    SceneLoadOptions names_only;
+    names_only.load_photos = false;
+    if (!LoadScene(dir + "/capture/scene.json", names_only, &capture, &error) ||
+        !ReadFile(dir + "/solve.log", &output, &error)) {
+      r.message = error;
+      return r;
+    }
+    holdout_light = capture.lights.back().name;
+    output = output.substr(output.find('\n') + 1);  // less the command line
+  } else {
+    if (!BuildCase(c, dir + "/capture", &holdout_light, &error)) {
+      r.message = "capture: " + error;
+      return r;
+    }
+    std::ostringstream cmd;
+    cmd << FLAGS_solve << " --scene=" << dir << "/capture/scene.json --out=" << dir
+        << "/fit --holdout=light:" << holdout_light << " --compare=false --progress=false"
+        << " --threads=" << FLAGS_threads << " " << FLAGS_solve_flags;
+    if (!c.fit.empty()) cmd << " --fit=" << c.fit;
+    if (!c.init.empty()) cmd << " --init=" << c.init;
+    if (c.iterations > 0) cmd << " --iterations=" << c.iterations;
+    if (FLAGS_quick) cmd << " --iterations=" << (c.iterations > 0 ? 6 : 12);
+    output = Run(cmd.str());
+    std::ofstream(dir + "/solve.log") << cmd.str() << "\n" << output;
   }
-  std::ostringstream cmd;
-  cmd << FLAGS_solve << " --scene=" << dir << "/capture/scene.json --out=" << dir
-      << "/fit --holdout=light:" << holdout_light << " --compare=false --progress=false"
-      << " --threads=" << FLAGS_threads << " " << FLAGS_solve_flags;
-  if (!c.fit.empty()) cmd << " --fit=" << c.fit;
-  if (!c.init.empty()) cmd << " --init=" << c.init;
-  if (c.iterations > 0) cmd << " --iterations=" << c.iterations;
-  if (FLAGS_quick) cmd << " --iterations=" << (c.iterations > 0 ? 6 : 12);
-  const std::string output = Run(cmd.str());
-  std::ofstream(dir + "/solve.log") << cmd.str() << "\n" << output;
   r.solved = output.rfind("FAILED", 0) != 0;
   const size_t s = output.find("safeguards: ");
   if (s != std::string::npos) {
@@ -390,25 +465,29 @@ CaseResult RunCase(const SuiteCase& c, const std::string& dir) {
     r.message = error;
     return r;
   }
-  if (!HoldoutImageError(dir + "/capture/scene.json", holdout_light, &r.start_error, &error) ||
-      !HoldoutImageError(dir + "/fit/fit.json", holdout_light, &r.fit_error, &error) ||
-      !HoldoutImageError(dir + "/capture/truth.json", holdout_light, &r.truth_error, &error)) {
+  HoldoutRenders truth_renders, start_renders, fit_renders;
+  if (!RenderHoldout(dir + "/capture/truth.json", holdout_light, &truth_renders, &error) ||
+      !RenderHoldout(dir + "/capture/scene.json", holdout_light, &start_renders, &error) ||
+      !RenderHoldout(dir + "/fit/fit.json", holdout_light, &fit_renders, &error)) {
     r.message = error;
     return r;
   }
+  r.fit_error = CompareWithTruth(truth_renders, start_renders, fit_renders, &r.start_error);
   // Parameter errors over what was fitted (the start's own errors beside them).
   FitGroups groups;
   FitGroups::Parse(c.fit.empty() ? "enamel,dentin,shape" : c.fit, &groups, &error);
   const std::vector<bool> free = PhotoProblem::FreeMask(layout, groups);
   const std::vector<double> truth = PackParameters(truth_scene, layout);
-  r.median_error = MedianRelativeErrorByGroup(layout, PackParameters(fit_scene, layout), truth, free);
+  r.median_error =
+      MedianRelativeErrorByGroup(layout, PackParameters(fit_scene, layout), truth, free);
   r.start_median_error =
       MedianRelativeErrorByGroup(layout, PackParameters(start_scene, layout), truth, free);
   if (FLAGS_standard_errors) {
     std::ostringstream se;
-    se << FLAGS_solve << " --scene=" << dir << "/fit/fit.json --iterations=0 --standard_errors="
-       << dir << "/standard_errors.json --holdout=light:" << holdout_light << " --threads="
-       << FLAGS_threads << " --photo_spp=" << FLAGS_photo_spp;
+    se << FLAGS_solve << " --scene=" << dir
+       << "/fit/fit.json --iterations=0 --standard_errors=" << dir
+       << "/standard_errors.json --holdout=light:" << holdout_light
+       << " --threads=" << FLAGS_threads << " --photo_spp=" << FLAGS_photo_spp;
     if (!c.fit.empty()) se << " --fit=" << c.fit;
     const std::string se_output = Run(se.str());
     std::ofstream(dir + "/standard_errors.log") << se.str() << "\n" << se_output;
@@ -419,13 +498,15 @@ CaseResult RunCase(const SuiteCase& c, const std::string& dir) {
       for (const auto& p : j.at("parameters")) {
         ++r.scalars;
         r.identified += p.at("identified").get<bool>();
-        const double rel = p.at("relative_error").is_number() ? p.at("relative_error").get<double>()
-                                                              : INFINITY;
+        const double rel =
+            p.at("relative_error").is_number() ? p.at("relative_error").get<double>() : INFINITY;
         r.within_10_percent += p.at("identified").get<bool>() && rel < 0.1;
       }
     }
   }
-  r.seconds = std::chrono::duration<double>(std::chrono::steady_clock::now() - start).count();
+  r.seconds = FLAGS_judge_only
+                  ? NAN
+                  : std::chrono::duration<double>(std::chrono::steady_clock::now() - start).count();
   return r;
 }
 
@@ -463,8 +544,13 @@ int Main(int argc, char** argv) {
   md << "`\n\nEach case: a synthetic capture (2 cameras x 4 lights, the last light's 2 photos held"
         " out, photos rendered from the truth at "
      << FLAGS_photo_spp << " spp), solved by `ivory_solve` with its defaults (only --holdout, and "
-     << "the listed --fit/--init/--iterations). Held-out image error: Σ ρ over the held-out photos"
-     << " at " << FLAGS_eval_spp << " spp, fixed seed (the truth's own value is the noise floor)."
+     << "the listed --fit/--init/--iterations). Held-out image error: the error the parameters "
+        "cause on the "
+     << "held-out photos, as the recovery study measures it: sqrt(Σ (f₁ − t₁)(f₂ − t₂) / Σ photo²)"
+     << " from renders of the run (f) and of the truth (t) at two seeds of " << FLAGS_eval_spp / 2
+     << " spp (0 for the truth; without the photos' and the renders' noise, which a fixed-seed "
+     << "loss against the photos carries and which moves with the parameters); Δ: fit − start of "
+     << "the squared relative error, ± its standard error (pixel-channels independent)."
      << " Parameter errors: median per group over the fitted scalars (relative; dentin weights "
      << "absolute), start -> fit. Identified: fitted scalars whose information at the fit stands "
      << "above the Jacobians' noise (`ivory_solve --standard_errors`), in brackets those whose "
@@ -472,7 +558,7 @@ int Main(int argc, char** argv) {
      << "steps rejected by the step test / iterations without a step / returns to the best "
      << "iterate / matrix re-estimates / steps shrunk for the dentin / steps at a physical "
      << "limit.\n\n"
-     << "| case | what | held-out error start -> fit (truth) | pass | enamel σt | enamel α | "
+     << "| case | what | held-out error start -> fit (Δ ± SE) | pass | enamel σt | enamel α | "
         "dentin σt | dentin α | dentin weights | identified | safeguards | s |\n"
      << "|---|---|---|---|---|---|---|---|---|---|---|---|\n";
   int failed = 0;
@@ -486,8 +572,10 @@ int Main(int argc, char** argv) {
       if (a == r.start_median_error.end() || b == r.median_error.end()) return std::string("-");
       return Format(a->second, "%.3f") + " -> " + Format(b->second, "%.3f");
     };
-    md << "| " << c.name << " | " << c.what << " | " << Format(r.start_error, "%.4g") << " -> "
-       << Format(r.fit_error, "%.4g") << " (" << Format(r.truth_error, "%.4g") << ") | "
+    md << "| " << c.name << " | " << c.what << " | " << Format(r.start_error.Relative(), "%.4f")
+       << " -> " << Format(r.fit_error.Relative(), "%.4f") << " ("
+       << Format(r.fit_error.change / r.fit_error.sq_ref, "%.2e") << " ± "
+       << Format(r.fit_error.change_se / r.fit_error.sq_ref, "%.1e") << ") | "
        << (pass ? "yes" : "**no**" + (r.message.empty() ? "" : ": " + r.message)) << " | "
        << group("enamel.sigma_t") << " | " << group("enamel.albedo") << " | "
        << group("dentin.sigma_t") << " | " << group("dentin.albedo") << " | "
@@ -496,9 +584,9 @@ int Main(int argc, char** argv) {
                                    " (" + std::to_string(r.within_10_percent) + ")"
                              : std::string("-"))
        << " | " << r.safeguards << " | " << Format(r.seconds, "%.0f") << " |\n";
-    std::fprintf(stderr, "robustness_suite: %s %s (held-out %.4g -> %.4g, truth %.4g; %.0f s) %s\n",
-                 c.name.c_str(), pass ? "passed" : "FAILED", r.start_error, r.fit_error,
-                 r.truth_error, r.seconds, r.message.c_str());
+    std::fprintf(stderr, "robustness_suite: %s %s (held-out %.4f -> %.4f; %.0f s) %s\n",
+                 c.name.c_str(), pass ? "passed" : "FAILED", r.start_error.Relative(),
+                 r.fit_error.Relative(), r.seconds, r.message.c_str());
     // Written after every case: a long run that is cut keeps what it measured.
     if (!WriteFileAtomic(FLAGS_out + "/ROBUSTNESS.md", md.str(), &error)) {
       std::fprintf(stderr, "robustness_suite: %s\n", error.c_str());
