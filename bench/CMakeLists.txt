@@ -7,8 +7,11 @@ foreach(_b ${_benches})
 endforeach()
 
 # The recovery study (issue 6); its --quick mode is the test that keeps it from rotting.
+# study/: its runs, evaluation and report, apart from the flags and stages of recovery_study.cc.
+add_library(ivory_study STATIC study/study_runs.cc study/study_evaluation.cc study/study_report.cc)
+target_link_libraries(ivory_study PUBLIC ivory_solver ivory_render ivory_data ivory_model glog::glog)
 add_executable(recovery_study recovery_study.cc)
-target_link_libraries(recovery_study PRIVATE ivory_solver ivory_render ivory_data ivory_model gflags glog::glog)
+target_link_libraries(recovery_study PRIVATE ivory_study gflags glog::glog)
 add_test(NAME recovery_study_quick
          COMMAND ${CMAKE_CURRENT_SOURCE_DIR}/recovery_study_test.sh $<TARGET_FILE:recovery_study>)
 set_tests_properties(recovery_study_quick PROPERTIES TIMEOUT 600)
