@@ -2,7 +2,7 @@
 # libFuzzer (Debian's clang-14): builds fuzz/*_fuzzer.cc into ${FUZZ_BUILD_DIR:-build-fuzz} with
 # the project compiled -fsanitize=fuzzer-no-link,address,undefined, seeds each target from a tiny
 # ivory_synth capture and a two-iteration solve (needs the Release build of scripts/build.sh) plus
-# fuzz/corpus/, and runs each for ${FUZZ_SECONDS:-60} s. A crash, sanitizer report, leak or
+# fuzz/corpus/, and runs each (or those named in $FUZZ_TARGETS) for ${FUZZ_SECONDS:-60} s. A crash, sanitizer report, leak or
 # timeout fails the script; the input is kept in ${FUZZ_BUILD_DIR}/artifacts/.
 set -euo pipefail
 cd "$(dirname "$0")/.."
@@ -10,7 +10,7 @@ build_dir=${FUZZ_BUILD_DIR:-build-fuzz}
 release_dir=${BUILD_DIR:-build}
 seconds=${FUZZ_SECONDS:-60}
 jobs=${JOBS:-$(nproc)}
-targets=(scene_fuzzer mesh_fuzzer solver_files_fuzzer)
+read -r -a targets <<< "${FUZZ_TARGETS:-scene_fuzzer mesh_fuzzer solver_files_fuzzer}"
 cmake -S . -B "$build_dir" -DCMAKE_BUILD_TYPE=Release -DIVORY_FUZZ=ON \
   -DCMAKE_CXX_COMPILER=clang++-14 > /dev/null
 cmake --build "$build_dir" -j "$jobs" --target "${targets[@]}"

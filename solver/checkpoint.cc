@@ -1,8 +1,11 @@
 #include "solver/checkpoint.h"
 
 #include <cmath>
+#include <cstdint>
 #include <filesystem>
+#include <limits>
 #include <nlohmann/json.hpp>
+#include <stdexcept>
 
 #include "data/file_util.h"
 #include "data/scene_parameters.h"
@@ -72,6 +75,35 @@ bool WriteFitScene(const std::string& dir, const Scene& scene, const ParameterLa
 
 namespace {
 
+// nlohmann's get<int>() converts a float such as 4.4e33 to int, which is undefined behaviour
+// (solver_files_fuzzer found it): every integer of the state is read through these, which refuse
+// what is not an integer in int's range.
+struct BadInteger : std::runtime_error {
+  using std::runtime_error::runtime_error;
+};
+
+int IntegerAt(const nlohmann::json& j, const char* key) {
+  const nlohmann::json& v = j.at(key);
+  if (v.is_number_unsigned()) {
+    if (v.get<uint64_t>() <= static_cast<uint64_t>(std::numeric_limits<int>::max())) {
+      return static_cast<int>(v.get<uint64_t>());
+    }
+  } else if (v.is_number_integer()) {
+    const int64_t i = v.get<int64_t>();
+    if (i >= std::numeric_limits<int>::min() && i <= std::numeric_limits<int>::max()) {
+      return static_cast<int>(i);
+    }
+  }
+  throw BadInteger(std::string(key) + ": expected an integer in [" +
+                   std::to_string(std::numeric_limits<int>::min()) + ", " +
+                   std::to_string(std::numeric_limits<int>::max()) + "], got " + v.dump());
+}
+
+// Absent keys (states written before the key existed) give `fallback`.
+int IntegerValue(const nlohmann::json& j, const char* key, int fallback) {
+  return j.contains(key) ? IntegerAt(j, key) : fallback;
+}
+
 nlohmann::json DivergenceJson(const DivergenceState& d) {
   return {{"has_best", d.has_best}, {"best_loss", d.best_loss}, {"best", d.best},
           {"recent", d.recent},     {"reverts", d.reverts},     {"damping", d.damping}};
@@ -86,7 +118,7 @@ DivergenceState DivergenceFromJson(const nlohmann::json& parent) {
   d.best_loss = j.at("best_loss").get<double>();
   d.best = j.at("best").get<std::vector<double>>();
   d.recent = j.at("recent").get<std::vector<double>>();
-  d.reverts = j.at("reverts").get<int>();
+  d.reverts = IntegerAt(j, "reverts");
   d.damping = j.at("damping").get<double>();
   return d;
 }
@@ -151,34 +183,34 @@ bool ParseSolverState(const std::string& text, const std::string& path, SolverSt
     }
     SolverState s;
     s.optimizer = j.at("optimizer").get<std::string>();
-    s.stage = j.at("stage").get<int>();
-    s.iteration = j.at("iteration").get<int>();
-    s.stage_iteration = j.at("stage_iteration").get<int>();
+    s.stage = IntegerAt(j, "stage");
+    s.iteration = IntegerAt(j, "iteration");
+    s.stage_iteration = IntegerAt(j, "stage_iteration");
     s.seconds = j.at("seconds").get<double>();
     s.u = j.at("u").get<std::vector<double>>();
-    s.adam.iteration = j.at("adam").at("iteration").get<int>();
+    s.adam.iteration = IntegerAt(j.at("adam"), "iteration");
     s.adam.m = j.at("adam").at("m").get<std::vector<double>>();
     s.adam.v = j.at("adam").at("v").get<std::vector<double>>();
     // Absent in states written before iterate averaging existed.
-    s.adam.averaged = j.at("adam").value("averaged", 0);
+    s.adam.averaged = IntegerValue(j.at("adam"), "averaged", 0);
     s.adam.average = j.at("adam").value("average", std::vector<double>());
     // Absent in states written before the safeguards (issue 14).
-    s.adam.moments_since = j.at("adam").value("moments_since", 0);
+    s.adam.moments_since = IntegerValue(j.at("adam"), "moments_since", 0);
     s.adam.divergence = DivergenceFromJson(j.at("adam"));
     // Absent in states written before the Gauss–Newton minimiser existed.
     if (j.contains("gauss_newton")) {
       const nlohmann::json& gn = j.at("gauss_newton");
-      s.gauss_newton.iteration = gn.at("iteration").get<int>();
+      s.gauss_newton.iteration = IntegerAt(gn, "iteration");
       // States written before the matrix was kept in physical values stored it in u, as
       // "hessian": such a state estimates it again.
       s.gauss_newton.information = gn.value("information", std::vector<double>());
-      s.gauss_newton.averaged = gn.at("averaged").get<int>();
+      s.gauss_newton.averaged = IntegerAt(gn, "averaged");
       s.gauss_newton.average = gn.at("average").get<std::vector<double>>();
       s.gauss_newton.information_at = gn.value("information_at", std::vector<double>());
-      s.gauss_newton.estimated_iteration = gn.value("estimated_iteration", 0);
-      s.gauss_newton.estimates = gn.value("estimates", 0);
+      s.gauss_newton.estimated_iteration = IntegerValue(gn, "estimated_iteration", 0);
+      s.gauss_newton.estimates = IntegerValue(gn, "estimates", 0);
       s.gauss_newton.trust = gn.value("trust", 1.0);
-      s.gauss_newton.rejected = gn.value("rejected", 0);
+      s.gauss_newton.rejected = IntegerValue(gn, "rejected", 0);
       s.gauss_newton.divergence = DivergenceFromJson(gn);
     }
     // What the minimisers would otherwise CHECK on: a hand-edited or damaged state is refused
@@ -213,6 +245,9 @@ bool ParseSolverState(const std::string& text, const std::string& path, SolverSt
     return true;
   } catch (const nlohmann::json::exception& e) {
     *error = path + ": not a valid solver state: " + e.what();
+    return false;
+  } catch (const BadInteger& e) {
+    *error = path + ": " + e.what();
     return false;
   }
 }
