@@ -2,8 +2,9 @@
 # libFuzzer (Debian's clang-14): builds fuzz/*_fuzzer.cc into ${FUZZ_BUILD_DIR:-build-fuzz} with
 # the project compiled -fsanitize=fuzzer-no-link,address,undefined, seeds each target from a tiny
 # ivory_synth capture and a two-iteration solve (needs the Release build of scripts/build.sh) plus
-# fuzz/corpus/, and runs each (or those named in $FUZZ_TARGETS) for ${FUZZ_SECONDS:-60} s. A crash, sanitizer report, leak or
-# timeout fails the script; the input is kept in ${FUZZ_BUILD_DIR}/artifacts/.
+# fuzz/corpus/ (inputs that once failed among them), and runs each (or those named in
+# $FUZZ_TARGETS) for ${FUZZ_SECONDS:-60} s. A crash, sanitizer report, leak or timeout fails the
+# script; the input is kept in ${FUZZ_BUILD_DIR}/artifacts/.
 set -euo pipefail
 cd "$(dirname "$0")/.."
 build_dir=${FUZZ_BUILD_DIR:-build-fuzz}
@@ -29,6 +30,7 @@ mkdir -p "$corpus/scene_fuzzer" "$corpus/mesh_fuzzer" "$corpus/solver_files_fuzz
 cp "$seeds/capture/scene.json" "$seeds/capture/truth.json" "$seeds/fit/fit.json" \
   "$corpus/scene_fuzzer/"
 cp fuzz/corpus/mesh/* "$corpus/mesh_fuzzer/"
+cp fuzz/corpus/solver_files/* "$corpus/solver_files_fuzzer/"
 for m in "$seeds"/capture/meshes/*.obj; do
   { printf '\x00'; cat "$m"; } > "$corpus/mesh_fuzzer/$(basename "$m" .obj)_obj"
 done
