@@ -181,17 +181,6 @@ Medium Perturbed(const Medium& m, double p) {
   return out;
 }
 
-std::vector<TriangleMesh> StretchModes(const TriangleMesh& dentin, const Eigen::Vector3d& centre,
-                                       double amount) {
-  std::vector<TriangleMesh> modes;
-  for (int axis : {2, 0, 1}) {
-    TriangleMesh m = dentin;
-    for (auto& p : m.positions) p[axis] = centre[axis] + (p[axis] - centre[axis]) * (1 + amount);
-    modes.push_back(m);
-  }
-  return modes;
-}
-
 void ReplaceToothGeometry(const SuiteCase& c, Tooth* tooth) {
   if (c.geometry == Geometry::kCanine || c.geometry == Geometry::kMolar) {
     const ToothShape shape =
@@ -220,7 +209,7 @@ void ReplaceToothGeometry(const SuiteCase& c, Tooth* tooth) {
   for (auto& p : dentin.positions) p = centre + dentin_fraction * p.cwiseProduct(axes);
   tooth->enamel_mesh = enamel;
   tooth->dentin_mesh = dentin;
-  tooth->dentin_modes = StretchModes(dentin, centre, 0.25);
+  tooth->dentin_modes = testing::StretchModes(dentin, 0.25, centre);
 }
 
 bool BuildCase(const SuiteCase& c, const std::string& dir, std::string* holdout_light,

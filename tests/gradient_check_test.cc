@@ -21,6 +21,7 @@ using testing::LookAtCamera;
 using testing::MakeBox;
 using testing::MakeMedium;
 using testing::MakeSphere;
+using testing::StretchModes;
 
 // Per-vertex spherical UVs around the origin.
 void AddSphericalUvs(TriangleMesh* mesh) {
@@ -29,17 +30,6 @@ void AddSphericalUvs(TriangleMesh* mesh) {
     const Eigen::Vector3d d = p.normalized();
     mesh->uvs.push_back({std::atan2(d.y(), d.x()) / (2 * kPi) + 0.5, std::acos(d.z()) / kPi});
   }
-}
-
-// Dentin modes of a sphere of radius r: stretched by `amount` along z (buccal), x, y.
-std::vector<TriangleMesh> StretchModes(const TriangleMesh& dentin, double amount) {
-  std::vector<TriangleMesh> modes;
-  for (int axis : {2, 0, 1}) {
-    TriangleMesh m = dentin;
-    for (auto& p : m.positions) p[axis] *= 1 + amount;
-    modes.push_back(m);
-  }
-  return modes;
 }
 
 struct SceneSpec {

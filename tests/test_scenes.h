@@ -128,6 +128,20 @@ inline Tooth MakeSphereTooth(double re, double rd, const Medium& enamel, const M
   return t;
 }
 
+// Three dentin modes: `dentin` stretched by a factor 1 + amount about `centre` along z (buccal),
+// x and y.
+inline std::vector<TriangleMesh> StretchModes(
+    const TriangleMesh& dentin, double amount,
+    const Eigen::Vector3d& centre = Eigen::Vector3d::Zero()) {
+  std::vector<TriangleMesh> modes;
+  for (int axis : {2, 0, 1}) {
+    TriangleMesh m = dentin;
+    for (auto& p : m.positions) p[axis] = centre[axis] + (p[axis] - centre[axis]) * (1 + amount);
+    modes.push_back(m);
+  }
+  return modes;
+}
+
 // ---- An independent reference for the renderer's expected values (no Embree): ray casting in
 // double precision against the same meshes, and the boundary and priority rules of
 // ARCHITECTURE.md §3 written out again, so that analytic tests compare two implementations.
