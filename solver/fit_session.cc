@@ -160,8 +160,10 @@ std::vector<double> FitSession::LearningRateScales(const std::vector<double*>& f
 namespace {
 
 constexpr std::pair<Optimizer, const char*> kOptimizerNames[] = {
-    {Optimizer::kGaussNewton, "gauss_newton"}, {Optimizer::kAdam, "adam"},
-    {Optimizer::kLbfgs, "lbfgs"},              {Optimizer::kNcg, "ncg"},
+    {Optimizer::kGaussNewton, "gauss_newton"},
+    {Optimizer::kAdam, "adam"},
+    {Optimizer::kLbfgs, "lbfgs"},
+    {Optimizer::kNcg, "ncg"},
     {Optimizer::kBfgs, "bfgs"}};
 
 }  // namespace
@@ -289,15 +291,21 @@ bool FitSession::Run(bool* interrupted, std::string* error) {
     }
     LOG(INFO) << "stage " << stage + 1 << "/" << options_.schedule.size() << ": fitting "
               << options_.schedule[stage].groups.ToString() << " for "
-              << options_.schedule[stage].iterations << " iterations (" << OptimizerName(options_.optimizer)
-              << ")";
+              << options_.schedule[stage].iterations << " iterations ("
+              << OptimizerName(options_.optimizer) << ")";
     bool ok = false;
     switch (options_.optimizer) {
-      case Optimizer::kAdam: ok = RunAdamStage(stage, interrupted, error); break;
-      case Optimizer::kGaussNewton: ok = RunGaussNewtonStage(stage, interrupted, error); break;
+      case Optimizer::kAdam:
+        ok = RunAdamStage(stage, interrupted, error);
+        break;
+      case Optimizer::kGaussNewton:
+        ok = RunGaussNewtonStage(stage, interrupted, error);
+        break;
       case Optimizer::kLbfgs:
       case Optimizer::kNcg:
-      case Optimizer::kBfgs: ok = RunLineSearchStage(stage, interrupted, error); break;
+      case Optimizer::kBfgs:
+        ok = RunLineSearchStage(stage, interrupted, error);
+        break;
     }
     if (!ok) return false;
     if (*interrupted) return Checkpoint(error);
@@ -334,8 +342,23 @@ bool FitSession::StopDue() {
   return stop_reason_ != StopReason::kNone;
 }
 
-FitSession::StepEnd FitSession::EndStochasticStep(int stage, const StepRecord& r,
-                                                  ProgressBar* bar, std::string* error) {
+template <typename Iteration>
+FitSession::StepRecord FitSession::RecordOf(const Iteration& it, int steps_done, int first,
+                                            double holdout, std::string note) {
+  StepRecord r;
+  r.step = it.iteration;
+  r.steps_done = steps_done;
+  r.first = first;
+  r.train = 2 * it.cost;
+  // A reverted step's held-out loss belongs to the point it left, not to the logged one.
+  r.holdout = it.reverted ? kNaN : holdout;
+  r.skipped = it.skipped;
+  r.note = std::move(note);
+  return r;
+}
+
+FitSession::StepEnd FitSession::EndStochasticStep(int stage, const StepRecord& r, ProgressBar* bar,
+                                                  std::string* error) {
   state_.stage_iteration = r.steps_done;
   // The parameters this step's loss was evaluated at (the Problem holds the stepped ones).
   AppendRow(stage, r.train, r.holdout, evaluator_->Unconstrained());
@@ -346,10 +369,10 @@ FitSession::StepEnd FitSession::EndStochasticStep(int stage, const StepRecord& r
   if (options_.progress) {
     char per_it[32];
     std::snprintf(per_it, sizeof(per_it), " %.2f s/it", bar->Elapsed() / (r.steps_done - r.first));
-    bar->Update(r.steps_done, "loss " + FormatLoss(r.train) +
-                                  (std::isfinite(r.holdout) ? " held-out " + FormatLoss(r.holdout)
-                                                            : "") +
-                                  r.note + per_it);
+    bar->Update(r.steps_done,
+                "loss " + FormatLoss(r.train) +
+                    (std::isfinite(r.holdout) ? " held-out " + FormatLoss(r.holdout) : "") +
+                    r.note + per_it);
   }
   // The evaluator follows the stepped parameters so that checkpoints write them.
   evaluator_->SetUnconstrained(problem_->u().data());
@@ -374,32 +397,27 @@ bool FitSession::RunAdamStage(int stage, bool* interrupted, std::string* error) 
   double holdout = kNaN;
   StepEnd end = StepEnd::kContinue;
   double holdout_se = 0;
-  minimizer.before_evaluation = [&](int t) { holdout = BeginStochasticStep(stage, t, &holdout_se); };
+  minimizer.before_evaluation = [&](int t) {
+    holdout = BeginStochasticStep(stage, t, &holdout_se);
+  };
   minimizer.monitored_loss = [&] { return MonitoredLoss{holdout, holdout_se}; };
   minimizer.after_step = [&](const AdamIteration& it, const AdamState& s) {
     state_.adam = s;
     safeguards_.reverts += it.reverted;
-    StepRecord r;
-    r.step = it.iteration;
-    r.steps_done = s.iteration;
-    r.first = first;
-    r.train = 2 * it.cost;
-    // A reverted step's held-out loss belongs to the point it left, not to the logged one.
-    r.holdout = it.reverted ? kNaN : holdout;
-    r.skipped = it.skipped;
-    if (it.reverted) r.note = " (diverged: back to best)";
-    end = EndStochasticStep(stage, r, &bar, error);
+    end = EndStochasticStep(
+        stage,
+        RecordOf(it, s.iteration, first, holdout, it.reverted ? " (diverged: back to best)" : ""),
+        &bar, error);
     return end == StepEnd::kContinue;
   };
   state_.adam.iteration = state_.stage_iteration;
   const MinimizerSummary summary = minimizer.Minimize(&state_.adam);
-  return EndStochasticStage(stage, summary, end, [&] { minimizer.ApplyAverage(state_.adam); },
-                            interrupted);
+  return EndStochasticStage(
+      stage, summary, end, [&] { minimizer.ApplyAverage(state_.adam); }, interrupted);
 }
 
 bool FitSession::EndStochasticStage(int stage, const MinimizerSummary& summary, StepEnd end,
-                                    const std::function<void()>& apply_average,
-                                    bool* interrupted) {
+                                    const std::function<void()>& apply_average, bool* interrupted) {
   if (options_.progress) std::fputc('\n', stderr);
   LOG(INFO) << "stage " << stage + 1 << ": " << summary.message;
   if (end == StepEnd::kWriteFailed) return false;
@@ -531,7 +549,9 @@ bool FitSession::RunGaussNewtonStage(int stage, bool* interrupted, std::string* 
   double holdout = kNaN;
   StepEnd end = StepEnd::kContinue;
   double holdout_se = 0;
-  minimizer.before_evaluation = [&](int t) { holdout = BeginStochasticStep(stage, t, &holdout_se); };
+  minimizer.before_evaluation = [&](int t) {
+    holdout = BeginStochasticStep(stage, t, &holdout_se);
+  };
   minimizer.monitored_loss = [&] { return MonitoredLoss{holdout, holdout_se}; };
   minimizer.after_step = [&](const GaussNewtonIteration& it, const GaussNewtonState& s) {
     state_.gauss_newton = s;
@@ -545,17 +565,11 @@ bool FitSession::RunGaussNewtonStage(int stage, bool* interrupted, std::string* 
     std::snprintf(step, sizeof(step), " step %.3f%s%s%s%s", it.step_norm,
                   it.clamped ? " (limited)" : "",
                   it.admissibility_halvings > 0 ? " (shrunk: dentin)" : "",
-                  it.no_step ? " (rejected)" : it.rejections > 0 ? " (shrunk: loss)" : "",
+                  it.no_step          ? " (rejected)"
+                  : it.rejections > 0 ? " (shrunk: loss)"
+                                      : "",
                   it.reverted ? " (diverged: back to best)" : "");
-    StepRecord r;
-    r.step = it.iteration;
-    r.steps_done = s.iteration;
-    r.first = first;
-    r.train = 2 * it.cost;
-    r.holdout = it.reverted ? kNaN : holdout;
-    r.skipped = it.skipped;
-    r.note = step;
-    end = EndStochasticStep(stage, r, &bar, error);
+    end = EndStochasticStep(stage, RecordOf(it, s.iteration, first, holdout, step), &bar, error);
     return end == StepEnd::kContinue;
   };
   state_.gauss_newton.iteration = state_.stage_iteration;
@@ -589,11 +603,18 @@ bool FitSession::RunLineSearchStage(int stage, bool* interrupted, std::string* e
   ceres::Solver::Options so;
   so.minimizer_type = ceres::LINE_SEARCH;
   switch (options_.optimizer) {
-    case Optimizer::kLbfgs: so.line_search_direction_type = ceres::LBFGS; break;
-    case Optimizer::kBfgs: so.line_search_direction_type = ceres::BFGS; break;
-    case Optimizer::kNcg: so.line_search_direction_type = ceres::NONLINEAR_CONJUGATE_GRADIENT; break;
+    case Optimizer::kLbfgs:
+      so.line_search_direction_type = ceres::LBFGS;
+      break;
+    case Optimizer::kBfgs:
+      so.line_search_direction_type = ceres::BFGS;
+      break;
+    case Optimizer::kNcg:
+      so.line_search_direction_type = ceres::NONLINEAR_CONJUGATE_GRADIENT;
+      break;
     case Optimizer::kAdam:
-    case Optimizer::kGaussNewton: LOG(FATAL) << "not a line search";
+    case Optimizer::kGaussNewton:
+      LOG(FATAL) << "not a line search";
   }
   const int remaining = fs.iterations - state_.stage_iteration;
   so.max_num_iterations = std::max(0, remaining);

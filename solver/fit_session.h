@@ -16,8 +16,8 @@
 #include "solver/convergence_log.h"
 #include "solver/divergence_monitor.h"
 #include "solver/gauss_newton_minimizer.h"
-#include "solver/physical_step_limits.h"
 #include "solver/photo_problem.h"
+#include "solver/physical_step_limits.h"
 #include "solver/scene_evaluator.h"
 
 namespace ivory {
@@ -137,8 +137,12 @@ class FitSession {
     int first = 0;       // the stage's first step in this Run (a resumed stage starts part way)
     double train = 0, holdout = 0;
     bool skipped = false;
-    std::string note;    // appended to the progress line
+    std::string note;  // appended to the progress line
   };
+  // The record of a stochastic minimiser's iteration (AdamIteration, GaussNewtonIteration).
+  template <typename Iteration>
+  static StepRecord RecordOf(const Iteration& it, int steps_done, int first, double holdout,
+                             std::string note);
   enum class StepEnd { kContinue, kStop, kWriteFailed };  // kStop: checkpointed, stop_reason_
   StepEnd EndStochasticStep(int stage, const StepRecord& record, ProgressBar* bar,
                             std::string* error);
