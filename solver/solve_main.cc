@@ -53,6 +53,10 @@ DEFINE_string(standard_errors, "",
 DEFINE_int32(photo_spp, 0,
              "--standard_errors: samples per pixel the photos were rendered with (0: the "
              "scene's render.spp).");
+DEFINE_int32(jacobian_spp, ivory::ParameterCovarianceOptions().jacobian_spp,
+             "--standard_errors: samples per pixel of each of the two independent Jacobian "
+             "renders per photo (their noise decides which parameters count as identified: a "
+             "parameter whose information z is below 3 may be identified at more spp).");
 DEFINE_int32(downsample, 1, "Fit at 1/K resolution (box-filtered photos and masks).");
 DEFINE_string(init, "literature",
               "Starting point: 'literature' (the scene's parameters) or 'grid' (paper §7 grid "
@@ -182,6 +186,7 @@ int StandardErrors(const Scene& working, const std::vector<int>& training,
   ParameterCovarianceOptions options;
   options.photo_spp = FLAGS_photo_spp > 0 ? FLAGS_photo_spp : working.render.spp;
   options.downsample = FLAGS_downsample;
+  options.jacobian_spp = FLAGS_jacobian_spp;
   options.max_depth = FLAGS_max_depth;
   options.threads = FLAGS_threads;
   options.seed = FLAGS_seed;
@@ -208,11 +213,9 @@ int StandardErrors(const Scene& working, const std::vector<int>& training,
                 cov.values[i], cov.standard_error[i], cov.relative_error[i], cov.correlation[i],
                 partner.c_str(), cov.information_z[i]);
   }
-  nlohmann::json doc = {{"photos", training.size()},
-                        {"photo_spp", options.photo_spp},
-                        {"downsample", options.downsample},
-                        {"seconds", cov.seconds},
-                        {"parameters", out}};
+  nlohmann::json doc = {{"photos", training.size()},        {"photo_spp", options.photo_spp},
+                        {"downsample", options.downsample}, {"jacobian_spp", options.jacobian_spp},
+                        {"seconds", cov.seconds},           {"parameters", out}};
   if (!WriteFileAtomic(FLAGS_standard_errors, doc.dump(2) + "\n", &error)) return Fail(1, error);
   std::printf("standard errors of %zu parameters from %zu photos (%.1f s) written to %s\n",
               cov.parameters.size(), training.size(), cov.seconds, FLAGS_standard_errors.c_str());
@@ -249,6 +252,7 @@ int Main() {
       {FLAGS_spp < 0, "--spp >= 0", double(FLAGS_spp)},
       {FLAGS_gradient_spp < 0, "--gradient_spp >= 0", double(FLAGS_gradient_spp)},
       {FLAGS_downsample < 1, "--downsample >= 1", double(FLAGS_downsample)},
+      {FLAGS_jacobian_spp < 1, "--jacobian_spp >= 1", double(FLAGS_jacobian_spp)},
       {FLAGS_checkpoint_every < 1, "--checkpoint_every >= 1", double(FLAGS_checkpoint_every)},
       {FLAGS_holdout_every < 0, "--holdout_every >= 0", double(FLAGS_holdout_every)},
       {FLAGS_minibatch < 0, "--minibatch >= 0", double(FLAGS_minibatch)},
@@ -418,10 +422,11 @@ int Main() {
   if (std::isfinite(last.holdout_loss)) {
     std::printf("; held-out loss %.4e -> %.4e", first.holdout_loss, last.holdout_loss);
   }
-  std::printf("; %d iterations in %.1f s\nsafeguards: %s\nwrote %s/fit.json, convergence.csv, convergence.png%s\n",
-              last.iteration, last.seconds, session.safeguards().ToString().c_str(),
-              FLAGS_out.c_str(),
-              FLAGS_compare ? ", compare/*.png" : "");
+  std::printf(
+      "; %d iterations in %.1f s\nsafeguards: %s\nwrote %s/fit.json, convergence.csv, "
+      "convergence.png%s\n",
+      last.iteration, last.seconds, session.safeguards().ToString().c_str(), FLAGS_out.c_str(),
+      FLAGS_compare ? ", compare/*.png" : "");
   return 0;
 }
 

@@ -75,6 +75,7 @@ TEST_F(SolveCliTest, BadInputExitsTwoWithAMessage) {
       {Common() + out + " --optimizer=gauss_newton --gn_step=0", "--gn_step"},
       {Common() + out + " --gn_max_step=-1", "--gn_max_step"},
       {Common() + out + " --gn_hold_below_z=-1", "--gn_hold_below_z"},
+      {Common() + out + " --jacobian_spp=0", "--jacobian_spp >= 1"},
       {Common() + " --dump_gradient=" + dir_->path() + "/g.json", "--iterations=0"},
   };
   for (const Case& c : cases) {
