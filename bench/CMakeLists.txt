@@ -25,3 +25,8 @@ add_test(NAME robustness_suite_quick
          COMMAND robustness_suite --quick --standard_errors=false --threads=2
                  --out=${CMAKE_CURRENT_BINARY_DIR}/robustness_quick)
 set_tests_properties(robustness_suite_quick PROPERTIES TIMEOUT 600)
+
+# The dentin-weight derivative on the synthetic incisor against expected finite differences
+# (issue 13): the mesh tooth the recovery study fits, too slow for a CI test.
+add_executable(shape_gradient_check shape_gradient_check.cc)
+target_link_libraries(shape_gradient_check PRIVATE ivory_render ivory_data ivory_model gflags)

@@ -82,6 +82,7 @@ struct GradientSink {
   // Estimate the dentin interface term at every crossing of D (GradientPassOptions).
   bool dentin_interface_term = true;
   double interface_continuation_probability = 1;
+  bool interface_common_random_numbers = true;
 
   void Deposit(const Rgb& contribution, const PathScore& score) {
     for (const ScoreEntry& e : score.entries()) {

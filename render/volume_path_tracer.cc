@@ -214,10 +214,11 @@ void VolumePathTracer::ScoreDentinCrossing(const SurfaceHit& hit, const Eigen::V
 
 void VolumePathTracer::DepositDentinInterfaceTerm(
     const SurfaceHit& hit, const Eigen::Vector3d& dir, const Eigen::Vector3d& dt_dc,
-    const Region& exited,
-    const Region& entered, const MediumState& before, const MediumState& after, const Rgb& prefix,
-    int depth, const PointLight& light, const RenderOptions& options, PathSampler* sampler,
-    uint64_t* rays, const ParameterLayout& layout, GradientSink* sink) const {
+    const Region& exited, const Region& entered, const MediumState& before,
+    const MediumState& after, const Rgb& weight, const Rgb& pdf_ratio, int hero, int depth,
+    const PointLight& light, const RenderOptions& options, PathSampler* lockstep,
+    PathSampler* independent, uint64_t* rays, const ParameterLayout& layout,
+    GradientSink* sink) const {
   // On D itself q = 0, so l = 1/2 from either side: α_mix and the phase are continuous there
   // and only σt jumps, σs,exited − σs,entered = α_mix (σt,exited − σt,entered).
   const int tooth = embree_.info(hit.geometry).object;
@@ -225,6 +226,7 @@ void VolumePathTracer::DepositDentinInterfaceTerm(
   const Medium& d = scene_.teeth[tooth].dentin;
   const Rgb albedo = 0.5 * (e.albedo + d.albedo);
   const Rgb jump = albedo * (SigmaT(exited) - SigmaT(entered));
+  const Rgb prefix = weight / pdf_ratio.mean();
   if ((jump * prefix == 0).all()) return;
   TwoLobePhase phase;
   phase.beta = 0.5 * (e.phase.beta + d.phase.beta);
@@ -236,23 +238,65 @@ void VolumePathTracer::DepositDentinInterfaceTerm(
     return (w.dot(hit.normal) < 0) == (side < 0) ? after : before;
   };
 
-  // ---- In-scattered radiance at the virtual vertex: next-event estimation ...
-  Rgb in_scattered = Rgb::Zero();
+  // ---- Next-event estimation at the virtual vertex (prefix-weighted) ...
   Eigen::Vector3d wl = light.position - hit.position;
   const double r = wl.norm();
   wl /= r;
-  in_scattered += EvalTwoLobe(phase, dir.dot(wl)) *
-                  ShadowTransmittance(hit.position, wl, r, state_towards(wl), rays, hit.geometry,
-                                      hit.triangle) *
-                  light.intensity / (r * r);
-  // ... plus one continuation path, its direction from the channel mixture of the phase, traced
-  // with probability p (weight 1/p: unbiased).
+  Rgb term = prefix * EvalTwoLobe(phase, dir.dot(wl)) *
+             ShadowTransmittance(hit.position, wl, r, state_towards(wl), rays, hit.geometry,
+                                 hit.triangle) *
+             light.intensity / (r * r);
+  // ... plus one continuation path, traced with probability p (weight 1/p: unbiased).
   const double p_continue = sink->interface_continuation_probability;
-  if (depth + 1 < options.max_depth && p_continue > 0 && sampler->Next() < p_continue) {
-    Eigen::Vector3d next_dir;
+  if (depth + 1 >= options.max_depth || p_continue <= 0) {
+    sink->Deposit(jump * term, DentinRates(tooth, dt_dc, layout));
+    return;
+  }
+  const bool common = sink->interface_common_random_numbers;
+  // The decision draws from the independent stream, so that the lockstep numbers stay aligned
+  // with the main path's (the independent estimator drew it first, as before).
+  const bool go = (common && p_continue >= 1) || independent->Next() < p_continue;
+  PathStart start;
+  start.last_geometry = hit.geometry;
+  start.last_triangle = hit.triangle;
+  start.depth = depth + 1;
+  Eigen::Vector3d next_dir;
+  if (go && common) {
+    // The continuation of the path itself, drawn as the main path draws its next vertex: the
+    // hero channel's phase sample (path-level spectral MIS carried on), roulette, then flights
+    // from the same numbers, so that it tracks the main path's continuation beyond D.
+    PathSampler* s = lockstep;
+    const double u0 = (hero + 0.5) / 3.0, u1 = s->Next(), u2 = s->Next(), u3 = s->Next();
+    Rgb w = weight / p_continue, ratio = pdf_ratio;
+    if (options.fixed_proposal) {
+      next_dir = SampleSphere(u2, u3);
+      w *= EvalTwoLobe(phase, dir.dot(next_dir)) / kIsotropicPdf;
+    } else {
+      const PhaseSample ps = SampleTwoLobe(phase, dir, u0, u1, u2, u3);
+      w *= ps.value / ps.value[hero];
+      ratio *= ps.value / ps.value[hero];
+      next_dir = ps.direction;
+    }
+    bool survives = true;
+    if (!options.fixed_proposal && depth + 1 >= options.roulette_depth) {
+      const double q = std::min(1.0, (w / ratio.mean()).maxCoeff());
+      survives = s->Next() < q;
+      w /= q;
+    }
+    if (survives) {
+      start.state = state_towards(next_dir);
+      start.hero = hero;
+      start.weight = w;
+      start.pdf_ratio = ratio;
+      term += TraceFrom(hit.position, next_dir, start, light, options, s, rays, nullptr, nullptr,
+                        nullptr);
+    }
+  } else if (go) {
+    // An independent path from x_b: the channel mixture of the phase, its own hero.
+    PathSampler* s = independent;
     Rgb direction_weight;
-    const double u0 = sampler->Next(), u1 = sampler->Next();
-    const double u2 = sampler->Next(), u3 = sampler->Next();
+    const double u0 = s->Next(), u1 = s->Next();
+    const double u2 = s->Next(), u3 = s->Next();
     if (options.fixed_proposal) {
       next_dir = SampleSphere(u2, u3);
       direction_weight = EvalTwoLobe(phase, dir.dot(next_dir)) / kIsotropicPdf;
@@ -261,21 +305,22 @@ void VolumePathTracer::DepositDentinInterfaceTerm(
       next_dir = ps.direction;
       direction_weight = ps.value / ps.pdf;
     }
-    PathStart start;
     start.state = state_towards(next_dir);
-    start.last_geometry = hit.geometry;
-    start.last_triangle = hit.triangle;
-    start.depth = depth + 1;
-    in_scattered += direction_weight / p_continue *
-                    TraceFrom(hit.position, next_dir, start, light, options, sampler, rays,
-                              nullptr, nullptr, nullptr);
+    term += prefix * direction_weight / p_continue *
+            TraceFrom(hit.position, next_dir, start, light, options, s, rays, nullptr, nullptr,
+                      nullptr);
   }
+  sink->Deposit(jump * term, DentinRates(tooth, dt_dc, layout));
+}
+
+PathScore VolumePathTracer::DentinRates(int tooth, const Eigen::Vector3d& dt_dc,
+                                        const ParameterLayout& layout) const {
   PathScore rates;
   const int modes = embree_.blend_shape(tooth).num_modes();
   for (int k = 0; k < modes; ++k) {
     rates.AddScalar(layout.ToothDentinWeights(tooth) + k, Rgb::Constant(dt_dc[k]));
   }
-  sink->Deposit(prefix * jump * in_scattered, rates);
+  return rates;
 }
 
 Eigen::Vector3d VolumePathTracer::BlendWeightGradient(const ScatteringVertex& v) const {
@@ -423,9 +468,10 @@ Rgb VolumePathTracer::TraceFrom(const Eigen::Vector3d& start_origin,
   // contribution is weighted by f / ((1/3) Σc p_c). Mixing channels per event instead
   // (p(t) = (1/3) Σc σc e^{−σc t} at every flight) multiplies per-event ratios of up to 3 along
   // long paths in chromatic media, and renders dominated by fireflies.
-  Rgb weight = Rgb::Ones();
-  Rgb pdf_ratio = Rgb::Ones();
-  const int hero = std::min(2, static_cast<int>(3 * sampler->Next()));
+  Rgb weight = start.weight;
+  Rgb pdf_ratio = start.pdf_ratio;
+  const int hero =
+      start.hero >= 0 ? start.hero : std::min(2, static_cast<int>(3 * sampler->Next()));
   MediumState state = start.state;
   Eigen::Vector3d origin = start_origin;
   Eigen::Vector3d dir = start_direction;
@@ -595,10 +641,14 @@ Rgb VolumePathTracer::TraceFrom(const Eigen::Vector3d& start_origin,
           DentinCrossingRates(hit, dir, &dt_dc)) {
         ScoreDentinCrossing(hit, dt_dc, region, next, *layout, path);
         if (fork_index >= 0) {
-          PathSampler fork = sampler->Fork(fork_index);
-          DepositDentinInterfaceTerm(hit, dir, dt_dc, region, next, state, next_state,
-                                     mis_weight(), depth, light, options, &fork, rays, *layout,
-                                     sink);
+          PathSampler independent = sampler->Fork(fork_index);
+          // The main path's next numbers: the flight it draws in the entered medium (none in
+          // fixed-proposal mode, whose flight carries across D), then its vertex's.
+          PathSampler lockstep = *sampler;
+          if (!fixed) lockstep.Next();
+          DepositDentinInterfaceTerm(hit, dir, dt_dc, region, next, state, next_state, weight,
+                                     pdf_ratio, hero, depth, light, options, &lockstep,
+                                     &independent, rays, *layout, sink);
         }
       }
       state = next_state;
@@ -821,6 +871,7 @@ void VolumePathTracer::RenderGradient(int camera_index, int light_index,
     sink.dentin_interface_term = gradient_options.dentin_interface_term;
     sink.interface_continuation_probability =
         gradient_options.interface_continuation_probability;
+    sink.interface_common_random_numbers = gradient_options.interface_common_random_numbers;
     sink.adjoint = w / options.spp;
     sink.accumulator = &accumulators.local();
     const uint64_t key = PixelKey(camera_index, light_index, x, y, camera.width);
@@ -877,6 +928,7 @@ Eigen::MatrixXd VolumePathTracer::RenderJacobian(int camera_index, int light_ind
     sink.dentin_interface_term = gradient_options.dentin_interface_term;
     sink.interface_continuation_probability =
         gradient_options.interface_continuation_probability;
+    sink.interface_common_random_numbers = gradient_options.interface_common_random_numbers;
     sink.rows = &rows;
     const uint64_t key = PixelKey(camera_index, light_index, x, y, camera.width);
     TracePixel(pinhole, light, options, pass, key, x, y, rays, &sink, &layout, nullptr);

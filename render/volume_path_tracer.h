@@ -64,6 +64,14 @@ struct GradientPassOptions {
   // dentin-weight derivative's variance x time (bench/gradient_bench,
   // BM_DentinWeightEfficiency) was no better at 1/2 and worse at 1/4 and 1/10, so 1.
   double interface_continuation_probability = 1;
+  // The term's virtual vertex on D draws the numbers that the main path's next vertex draws
+  // (its phase sample, roulette and continuation), so that its estimate of L_s(x_b) is
+  // correlated with the main path's radiance beyond D. The transmittance term −Δσt L(x_b) and
+  // the interface term α Δσt L_s(x_b) nearly cancel for high albedo (each is 10–80x their sum
+  // on the synthetic incisor), so correlating them cuts the derivative's variance (1.7x on the
+  // incisor, none on the two-region ball: README); either way the estimate is unbiased.
+  // False: an independent stream there (the estimator before, to measure against).
+  bool interface_common_random_numbers = true;
 };
 
 class VolumePathTracer : public Renderer {
@@ -145,25 +153,36 @@ class VolumePathTracer : public Renderer {
     MediumState state;
     int last_geometry = -1, last_triangle = -1;
     int depth = 0;  // scattering vertices already on the path (max_depth counts from here)
+    // A continuation of a path so far (the interface term's lockstep continuation): its hero
+    // channel, weight f/p_hero and p_c/p_hero; hero −1: a new path, which draws its hero.
+    int hero = -1;
+    Rgb weight = Rgb::Ones();
+    Rgb pdf_ratio = Rgb::Ones();
   };
   Rgb TraceFrom(const Eigen::Vector3d& origin, const Eigen::Vector3d& direction,
                 const PathStart& start, const PointLight& light, const RenderOptions& options,
                 PathSampler* sampler, uint64_t* rays, GradientSink* sink,
                 const ParameterLayout* layout, AlbedoPowerTally* tally) const;
   // The dentin interface term of a path crossing D at `hit` (ARCHITECTURE.md §5, route b):
-  // deposits W (σs,exited − σs,entered) L_s(x_b) ∂t_b/∂c_k, with W = `prefix` the path's
-  // weight at the crossing and L_s the in-scattered radiance at a virtual vertex on D, estimated
-  // by next-event estimation and one continuation path drawn from `sampler` (independent of
-  // the main path).
-  // `dt_dc`: DentinCrossingRates of the crossing.
+  // deposits W (σs,exited − σs,entered) L_s(x_b) ∂t_b/∂c_k, with W the path's (spectral-MIS)
+  // weight at the crossing (`weight` / mean of `pdf_ratio`, hero channel `hero`) and L_s the
+  // in-scattered radiance at a virtual vertex on D, estimated by next-event estimation and one
+  // continuation path. `lockstep` is a copy of the main path's sampler positioned at the
+  // numbers its next vertex will draw (GradientPassOptions::interface_common_random_numbers);
+  // `independent` a forked stream of its own (the continuation probability's decision, and the
+  // whole estimate when the common numbers are off). `dt_dc`: DentinCrossingRates.
   void DepositDentinInterfaceTerm(const SurfaceHit& hit, const Eigen::Vector3d& dir,
                                   const Eigen::Vector3d& dt_dc, const Region& exited,
-                                  const Region& entered,
-                                  const MediumState& before, const MediumState& after,
-                                  const Rgb& prefix, int depth, const PointLight& light,
-                                  const RenderOptions& options, PathSampler* sampler,
+                                  const Region& entered, const MediumState& before,
+                                  const MediumState& after, const Rgb& weight,
+                                  const Rgb& pdf_ratio, int hero, int depth,
+                                  const PointLight& light, const RenderOptions& options,
+                                  PathSampler* lockstep, PathSampler* independent,
                                   uint64_t* rays, const ParameterLayout& layout,
                                   GradientSink* sink) const;
+  // The score that turns a deposit into its dentin-weight derivatives: ∂t_b/∂c_k per mode.
+  PathScore DentinRates(int tooth, const Eigen::Vector3d& dt_dc,
+                        const ParameterLayout& layout) const;
   // ∂t_b/∂c_k of a ray crossing D at `hit` (moving D's vertices by ΔB_k moves the hit);
   // false when the tooth has no modes or the ray grazes D.
   bool DentinCrossingRates(const SurfaceHit& hit, const Eigen::Vector3d& dir,

@@ -19,36 +19,19 @@
 #include "data/scene_parameters.h"
 #include "render/volume_path_tracer.h"
 #include "solver/scene_evaluator.h"
+#include "tests/sample_statistics.h"
 #include "tests/test_scenes.h"
 
 namespace ivory {
 namespace {
 
+using testing::ImageMean;
 using testing::LookAtCamera;
 using testing::MakeBox;
 using testing::MakeMedium;
 using testing::MakeSphereTooth;
-
-struct MeanAndError {
-  double mean = 0;
-  double se = 0;  // standard error of the mean, from the sample variance
-};
-
-MeanAndError Summarize(const std::vector<double>& samples) {
-  MeanAndError s;
-  for (double v : samples) s.mean += v;
-  s.mean /= samples.size();
-  double ss = 0;
-  for (double v : samples) ss += (v - s.mean) * (v - s.mean);
-  s.se = std::sqrt(ss / (samples.size() - 1) / samples.size());
-  return s;
-}
-
-double ImageMean(const std::vector<Rgb>& image) {
-  double sum = 0;
-  for (const Rgb& c : image) sum += c.sum();
-  return sum / (3.0 * image.size());
-}
+using testing::MeanAndError;
+using testing::Summarize;
 
 class Stopwatch {
  public:
