@@ -30,3 +30,15 @@ set_tests_properties(robustness_suite_quick PROPERTIES TIMEOUT 600)
 # (issue 13): the mesh tooth the recovery study fits, too slow for a CI test.
 add_executable(shape_gradient_check shape_gradient_check.cc)
 target_link_libraries(shape_gradient_check PRIVATE ivory_render ivory_data ivory_model gflags)
+
+# Image statistics for bench/cycles_compare.sh (issue 16): means, their ratio, RMSE.
+add_executable(image_compare image_compare.cc)
+target_link_libraries(image_compare PRIVATE ivory_data)
+add_executable(cycles_scenes cycles_scenes.cc)
+target_link_libraries(cycles_scenes PRIVATE ivory_data gflags)
+
+# The Blender export renders what ivory renders (tests/blender_render_test.sh, here because it
+# uses cycles_scenes and no sanitizer build has bench/; Blender from scripts/install-deps.sh).
+add_test(NAME blender_export_renders_the_same_image
+         COMMAND ${PROJECT_SOURCE_DIR}/tests/blender_render_test.sh ${PROJECT_BINARY_DIR})
+set_tests_properties(blender_export_renders_the_same_image PROPERTIES TIMEOUT 600)

@@ -11,6 +11,7 @@ packages=(
   libassimp-dev nlohmann-json3-dev
   libgtest-dev libgmock-dev googletest libbenchmark-dev
   clang-14 libclang-rt-14-dev  # scripts/fuzz.sh: libFuzzer and clang's sanitizer runtimes
+  blender  # Cycles: tests/blender_render_test.sh (the export) and bench/cycles_compare.sh
 )
 
 missing=()
