@@ -5,7 +5,7 @@
 #include <cstdio>
 #include <nlohmann/json.hpp>
 
-#include "model/dentin_blend_shape.h"
+#include "data/export_geometry.h"
 
 namespace ivory {
 namespace {
@@ -106,15 +106,11 @@ VolumeClosures DentinExcess(const VolumeClosures& dentin, const VolumeClosures& 
 }
 
 json SurfaceJson(const Surface& s, const std::string& what, std::vector<std::string>* warnings) {
-  Rgb absorption = s.absorption;
   if (!s.texture_file.empty()) {
-    absorption = Rgb::Zero();
-    for (const Rgb& t : s.texture.texels) absorption += t;
-    if (!s.texture.texels.empty()) absorption /= double(s.texture.texels.size());
     warnings->push_back(what + ": the absorption texture " + s.texture_file +
                         " is exported as its mean");
   }
-  return json{{"eta", s.eta}, {"absorption", RgbJson(absorption)}};
+  return json{{"eta", s.eta}, {"absorption", RgbJson(MeanAbsorption(s))}};
 }
 
 // The Python program; SCENE (the JSON above it) is all it reads.
@@ -429,17 +425,10 @@ BlenderExport ExportBlenderScript(const Scene& scene, const BlenderExportOptions
   for (size_t i = 0; i < scene.teeth.size(); ++i) {
     const Tooth& t = scene.teeth[i];
     const std::string what = "teeth[" + std::to_string(i) + "]";
-    std::vector<Eigen::Vector3d> dentin = t.dentin_mesh.positions;
-    if (!t.dentin_modes.empty()) {
-      std::vector<std::vector<Eigen::Vector3d>> modes;
-      for (const TriangleMesh& m : t.dentin_modes) modes.push_back(m.positions);
-      DentinBlendShape shape;
-      std::string error;
-      if (shape.Init(t.dentin_mesh.positions, modes, &error)) {
-        shape.Deform(t.dentin_weights, &dentin);
-      } else {
-        warnings.push_back(what + ": dentin modes not applied: " + error);
-      }
+    std::vector<Eigen::Vector3d> dentin;
+    std::string error;
+    if (!DentinAtWeights(t, &dentin, &error)) {
+      warnings.push_back(what + ": dentin modes not applied: " + error);
     }
     const VolumeClosures enamel = MediumClosures(t.enamel, what + ".enamel", &warnings);
     const VolumeClosures dentin_medium = MediumClosures(t.dentin, what + ".dentin", &warnings);

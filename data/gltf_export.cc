@@ -6,7 +6,7 @@
 #include <cstring>
 #include <nlohmann/json.hpp>
 
-#include "model/dentin_blend_shape.h"
+#include "data/export_geometry.h"
 
 namespace ivory {
 namespace {
@@ -117,13 +117,6 @@ class GltfBuilder {
   std::string bin_;
 };
 
-Rgb MeanAbsorption(const Surface& s) {
-  if (s.texture_file.empty() || s.texture.texels.empty()) return s.absorption;
-  Rgb sum = Rgb::Zero();
-  for (const Rgb& t : s.texture.texels) sum += t;
-  return sum / double(s.texture.texels.size());
-}
-
 // The smallest extent of a mesh's bounding box, m: the volume's thickness for rasterisers.
 double Thickness(const std::vector<Eigen::Vector3d>& positions) {
   Eigen::Vector3d lo = Eigen::Vector3d::Constant(INFINITY), hi = -lo;
@@ -172,17 +165,10 @@ GltfExport ExportGltf(const Scene& scene, const std::string& bin_name) {
       "glTF volumes attenuate and do not scatter: each medium gets the attenuation of its "
       "effective transport coefficient sqrt(3 σa (σa + σs (1 − g)))");
   for (const Tooth& t : scene.teeth) {
-    std::vector<Eigen::Vector3d> dentin = t.dentin_mesh.positions;
-    if (!t.dentin_modes.empty()) {
-      std::vector<std::vector<Eigen::Vector3d>> modes;
-      for (const TriangleMesh& m : t.dentin_modes) modes.push_back(m.positions);
-      DentinBlendShape shape;
-      std::string error;
-      if (shape.Init(t.dentin_mesh.positions, modes, &error)) {
-        shape.Deform(t.dentin_weights, &dentin);
-      } else {
-        out.warnings.push_back(t.name + ": dentin modes not applied: " + error);
-      }
+    std::vector<Eigen::Vector3d> dentin;
+    std::string error;
+    if (!DentinAtWeights(t, &dentin, &error)) {
+      out.warnings.push_back(t.name + ": dentin modes not applied: " + error);
     }
     const int enamel =
         b.AddMaterial(MediumMaterial(t.name + "_enamel", t.enamel, MeanAbsorption(t.surface),
