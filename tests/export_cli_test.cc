@@ -18,21 +18,6 @@ const std::string kBin = IVORY_BINARY_DIR;
 const std::string kExport = kBin + "/data/ivory_export";
 const std::string kSynth = kBin + "/data/ivory_synth";
 
-struct Result {
-  int status;
-  std::string output;
-};
-
-Result RunCommand(const std::string& command) {
-  Result r;
-  FILE* pipe = popen((command + " 2>&1").c_str(), "r");
-  char buf[4096];
-  size_t n;
-  while ((n = fread(buf, 1, sizeof(buf), pipe)) > 0) r.output.append(buf, n);
-  const int status = pclose(pipe);
-  r.status = WIFEXITED(status) ? WEXITSTATUS(status) : -1;
-  return r;
-}
 
 std::string Slurp(const std::string& path) {
   std::ifstream in(path);
@@ -44,7 +29,7 @@ std::string Slurp(const std::string& path) {
 class ExportCliTest : public ::testing::Test {
  protected:
   void SetUp() override {
-    const Result r = RunCommand(kSynth + " --out=" + dir_.path() +
+    const CommandResult r = RunCommand(kSynth + " --out=" + dir_.path() +
                                 "/capture --cameras=1 --lights=1 --width=16 --height=12 "
                                 "--tooth_rings=12 --tooth_segments=12 --photos=false");
     ASSERT_EQ(r.status, 0) << r.output;
@@ -54,7 +39,7 @@ class ExportCliTest : public ::testing::Test {
 };
 
 TEST_F(ExportCliTest, WritesBothFormats) {
-  Result r = RunCommand(kExport + " --scene=" + Scene() + " --format=blender --out=" +
+  CommandResult r = RunCommand(kExport + " --scene=" + Scene() + " --format=blender --out=" +
                         dir_.path() + "/b");
   ASSERT_EQ(r.status, 0) << r.output;
   const std::string script = Slurp(dir_.path() + "/b/scene_cycles.py");
@@ -77,7 +62,7 @@ TEST_F(ExportCliTest, BadInputExitsTwoNamingItAndWritesNothing) {
   };
   for (const Case& c : cases) {
     const std::string out = dir_.path() + "/bad";
-    const Result r = RunCommand(kExport + c.args + " --out=" + out);
+    const CommandResult r = RunCommand(kExport + c.args + " --out=" + out);
     EXPECT_EQ(r.status, 2) << c.args << "\n" << r.output;
     EXPECT_NE(r.output.find(c.named), std::string::npos) << c.args << "\n" << r.output;
     EXPECT_FALSE(std::filesystem::exists(out)) << c.args;

@@ -25,28 +25,13 @@ const std::string kBin = IVORY_BINARY_DIR;
 const std::string kSolve = kBin + "/solver/ivory_solve";
 const std::string kSynth = kBin + "/data/ivory_synth";
 
-struct Result {
-  int status;
-  std::string output;
-};
-
-Result RunCommand(const std::string& command) {
-  Result r;
-  FILE* pipe = popen((command + " 2>&1").c_str(), "r");
-  char buf[4096];
-  size_t n;
-  while ((n = fread(buf, 1, sizeof(buf), pipe)) > 0) r.output.append(buf, n);
-  const int status = pclose(pipe);
-  r.status = WIFEXITED(status) ? WEXITSTATUS(status) : -1;
-  return r;
-}
 
 // A tiny capture: one camera, three lights, 24x18 pixels, coarse meshes.
 class SolveCliTest : public ::testing::Test {
  protected:
   static void SetUpTestSuite() {
     dir_ = new TempDir("solve-cli");
-    const Result r = RunCommand(kSynth + " --out=" + dir_->path() +
+    const CommandResult r = RunCommand(kSynth + " --out=" + dir_->path() +
                                 "/capture --cameras=1 --lights=3 --width=24 --height=18 --spp=4 "
                                 "--tooth_rings=16 --tooth_segments=16 --max_depth=8");
     ASSERT_EQ(r.status, 0) << r.output;
@@ -79,7 +64,7 @@ TEST_F(SolveCliTest, BadInputExitsTwoWithAMessage) {
       {Common() + " --dump_gradient=" + dir_->path() + "/g.json", "--iterations=0"},
   };
   for (const Case& c : cases) {
-    const Result r = RunCommand(kSolve + c.args);
+    const CommandResult r = RunCommand(kSolve + c.args);
     EXPECT_EQ(r.status, 2) << c.args << "\n" << r.output;
     EXPECT_NE(r.output.find(c.expect), std::string::npos) << c.args << "\n" << r.output;
   }
@@ -91,7 +76,7 @@ TEST_F(SolveCliTest, BadInputExitsTwoWithAMessage) {
   text.replace(at, 8, "\"albdo\"");
   const std::string typo = dir_->path() + "/capture/typo.json";
   ASSERT_TRUE(WriteFileAtomic(typo, text, &error));
-  const Result r = RunCommand(kSolve + " --scene=" + typo + out);
+  const CommandResult r = RunCommand(kSolve + " --scene=" + typo + out);
   EXPECT_EQ(r.status, 2) << r.output;
   EXPECT_NE(r.output.find("albdo"), std::string::npos) << r.output;
   EXPECT_FALSE(std::filesystem::exists(dir_->path() + "/bad/fit.json"));
@@ -99,7 +84,7 @@ TEST_F(SolveCliTest, BadInputExitsTwoWithAMessage) {
 
 TEST_F(SolveCliTest, DumpGradientWritesLossAndNestedGradient) {
   const std::string path = dir_->path() + "/gradient.json";
-  const Result r = RunCommand(kSolve + Common() + " --iterations=0 --dump_gradient=" + path);
+  const CommandResult r = RunCommand(kSolve + Common() + " --iterations=0 --dump_gradient=" + path);
   ASSERT_EQ(r.status, 0) << r.output;
   std::ifstream in(path);
   const nlohmann::json j = nlohmann::json::parse(in);
@@ -130,7 +115,7 @@ TEST_F(SolveCliTest, ResumeContinuesBitForBit) {
   // (Resuming an interrupted run inside the tail is bit for bit: minimizers_test.cc.)
   const std::string args =
       Common() + " --optimizer=adam --minibatch=2 --checkpoint_every=2 --average_tail=0";
-  Result r = RunCommand(kSolve + args + " --out=" + a + " --iterations=6");
+  CommandResult r = RunCommand(kSolve + args + " --out=" + a + " --iterations=6");
   ASSERT_EQ(r.status, 0) << r.output;
   r = RunCommand(kSolve + args + " --out=" + b + " --iterations=3");
   ASSERT_EQ(r.status, 0) << r.output;
@@ -159,7 +144,7 @@ TEST_F(SolveCliTest, GaussNewtonResumeContinuesBitForBit) {
   const std::string args = Common() +
                            " --optimizer=gauss_newton --hessian_spp=2 --checkpoint_every=2 "
                            "--average_tail=0 --fit=enamel";
-  Result r = RunCommand(kSolve + args + " --out=" + a + " --iterations=6");
+  CommandResult r = RunCommand(kSolve + args + " --out=" + a + " --iterations=6");
   ASSERT_EQ(r.status, 0) << r.output;
   r = RunCommand(kSolve + args + " --out=" + b + " --iterations=3");
   ASSERT_EQ(r.status, 0) << r.output;
@@ -179,7 +164,7 @@ TEST_F(SolveCliTest, GaussNewtonResumeContinuesBitForBit) {
 // holds every scalar at the scene's value.
 TEST_F(SolveCliTest, GaussNewtonHoldsTheScalarsBelowTheInformationThreshold) {
   const std::string args = Common() + " --optimizer=gauss_newton --hessian_spp=2 --iterations=2";
-  Result r = RunCommand(kSolve + args + " --fit=enamel,dentin,shape,surface --out=" + dir_->path() +
+  CommandResult r = RunCommand(kSolve + args + " --fit=enamel,dentin,shape,surface --out=" + dir_->path() +
                         "/gn_hold_none");
   ASSERT_EQ(r.status, 0) << r.output;
   const size_t z = r.output.find("information z per scalar:");

@@ -2,8 +2,10 @@
 #ifndef IVORY_TESTS_TEST_UTIL_H_
 #define IVORY_TESTS_TEST_UTIL_H_
 
+#include <sys/wait.h>
 #include <unistd.h>
 
+#include <cstdio>
 #include <filesystem>
 #include <string>
 
@@ -26,6 +28,23 @@ class TempDir {
  private:
   std::string path_;
 };
+
+// A shell command's exit status and its stdout and stderr together (the programs' CLI tests).
+struct CommandResult {
+  int status;  // -1 when it did not exit normally
+  std::string output;
+};
+
+inline CommandResult RunCommand(const std::string& command) {
+  CommandResult r;
+  FILE* pipe = popen((command + " 2>&1").c_str(), "r");
+  char buf[4096];
+  size_t n;
+  while ((n = fread(buf, 1, sizeof(buf), pipe)) > 0) r.output.append(buf, n);
+  const int status = pclose(pipe);
+  r.status = WIFEXITED(status) ? WEXITSTATUS(status) : -1;
+  return r;
+}
 
 }  // namespace ivory
 
