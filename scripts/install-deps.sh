@@ -12,6 +12,9 @@ packages=(
   libgtest-dev libgmock-dev googletest libbenchmark-dev
   clang-14 libclang-rt-14-dev  # scripts/fuzz.sh: libFuzzer and clang's sanitizer runtimes
   blender  # Cycles: tests/blender_render_test.sh (the export) and bench/cycles_compare.sh
+  libcairo2-dev  # solver/convergence_plot: PNG and SVG plots with real fonts
+  fonts-dejavu-core  # the fonts Cairo and OpenImageIO's render_text draw with
+  chromium  # tests/report_browser_test.sh: report.html loaded in a real browser
 )
 
 missing=()
