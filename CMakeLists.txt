@@ -47,6 +47,7 @@ find_package(Threads REQUIRED)
 # OpenImageIO's CMake config references openimageio-tools and opencv (ARCHITECTURE.md §9);
 # pkg-config avoids both.
 pkg_check_modules(OIIO REQUIRED IMPORTED_TARGET OpenImageIO)
+pkg_check_modules(CAIRO REQUIRED IMPORTED_TARGET cairo)  # solver/convergence_plot's PNG and SVG
 
 enable_testing()
 include(GoogleTest)

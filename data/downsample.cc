@@ -1,5 +1,8 @@
 #include "data/downsample.h"
 
+#include <OpenImageIO/imagebuf.h>
+#include <OpenImageIO/imagebufalgo.h>
+
 #include <algorithm>
 #include <cassert>
 #include <utility>
@@ -8,23 +11,21 @@ namespace ivory {
 
 Image BoxDownsample(const Image& image, int k) {
   assert(k >= 1 && image.width >= k && image.height >= k);
-  Image out(image.width / k, image.height / k, image.channels);
-  const double inv_area = 1.0 / (double(k) * k);
-  std::vector<double> sum(image.channels);
-  for (int y = 0; y < out.height; ++y) {
-    for (int x = 0; x < out.width; ++x) {
-      std::fill(sum.begin(), sum.end(), 0.0);
-      for (int sy = y * k; sy < (y + 1) * k; ++sy) {
-        for (int sx = x * k; sx < (x + 1) * k; ++sx) {
-          for (int c = 0; c < image.channels; ++c) sum[c] += image.at(sx, sy, c);
-        }
-      }
-      for (int c = 0; c < image.channels; ++c) {
-        out.at(x, y, c) = static_cast<float>(sum[c] * inv_area);
-      }
-    }
-  }
-  return out;
+  namespace IBA = OIIO::ImageBufAlgo;
+  const int w = image.width / k, h = image.height / k;
+  // Read-only view of the pixels (OpenImageIO takes a non-const pointer for any buffer it wraps).
+  const OIIO::ImageBuf src(
+      OIIO::ImageSpec(image.width, image.height, image.channels, OIIO::TypeDesc::FLOAT),
+      const_cast<float*>(image.pixels.data()));
+  const OIIO::ImageBuf kept = IBA::cut(src, OIIO::ROI(0, w * k, 0, h * k, 0, 1, 0, image.channels));
+  // A box one output pixel wide covers exactly the K x K source pixels of that output pixel (the
+  // source pixel centres lie strictly inside it), each with weight 1/K². OpenImageIO sums in
+  // float: within a few float ulps of the exact mean for the K of a fit (~5e-6 relative at K=5).
+  OIIO::ImageBuf out(OIIO::ImageSpec(w, h, image.channels, OIIO::TypeDesc::FLOAT));
+  IBA::resize(out, kept, "box", 1.0f);
+  Image result(w, h, image.channels);
+  out.get_pixels(out.roi(), OIIO::TypeDesc::FLOAT, result.pixels.data());
+  return result;
 }
 
 Image ConservativeMaskDownsample(const Image& mask, int k) {

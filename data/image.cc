@@ -1,5 +1,7 @@
 #include "data/image.h"
 
+#include <OpenImageIO/imagebuf.h>
+#include <OpenImageIO/imagebufalgo.h>
 #include <OpenImageIO/imageio.h>
 
 #include <algorithm>
@@ -169,13 +171,29 @@ bool WritePng(const std::string& path, const Image& image, std::string* error, f
   spec.attribute("oiio:ColorSpace", "sRGB");
   // Our pixels are not premultiplied: stop OIIO dividing colour by alpha on write.
   spec.attribute("oiio:UnassociatedAlpha", 1);
-  std::vector<unsigned char> bytes(image.pixels.size());
+  // Colour channels exposed, clamped and sRGB-encoded by OpenImageIO; alpha (the last channel of
+  // YA and RGBA) is coverage: neither exposed nor encoded.
+  namespace IBA = OIIO::ImageBufAlgo;
   const int alpha = spec.alpha_channel;
-  for (size_t i = 0; i < bytes.size(); ++i) {
-    const int c = static_cast<int>(i % image.channels);
-    const float v = image.pixels[i];
-    // Alpha is coverage: neither exposed nor sRGB-encoded.
-    bytes[i] = c == alpha ? ToByte(v) : ToByte(LinearToSrgb(std::clamp(v * exposure, 0.f, 1.f)));
+  const int num_colors = alpha >= 0 ? image.channels - 1 : image.channels;
+  const OIIO::ImageBuf linear(
+      OIIO::ImageSpec(image.width, image.height, image.channels, OIIO::TypeDesc::FLOAT),
+      const_cast<float*>(image.pixels.data()));  // read only
+  const OIIO::ImageBuf colors = IBA::colorconvert(
+      IBA::clamp(IBA::mul(IBA::channels(linear, num_colors, {}), exposure), 0.f, 1.f), "linear",
+      "sRGB", /*unpremult=*/false);
+  if (colors.has_error() || !colors.initialized()) {
+    *error = "cannot write " + path + ": cannot sRGB-encode: " + OiioError(colors.geterror());
+    return false;
+  }
+  std::vector<float> encoded(size_t(image.width) * image.height * num_colors);
+  colors.get_pixels(colors.roi(), OIIO::TypeDesc::FLOAT, encoded.data());
+  std::vector<unsigned char> bytes(image.pixels.size());
+  for (size_t p = 0; p < size_t(image.width) * image.height; ++p) {
+    for (int c = 0; c < image.channels; ++c) {
+      const size_t i = p * image.channels + c;
+      bytes[i] = ToByte(c == alpha ? image.pixels[i] : encoded[p * num_colors + c]);
+    }
   }
   return WriteAtomic(path, "png", spec, OIIO::TypeDesc::UINT8, bytes.data(), error);
 }

@@ -1,256 +1,33 @@
 #include "solver/convergence_plot.h"
 
+#include <cairo-svg.h>
+#include <cairo.h>
+
 #include <algorithm>
 #include <cmath>
 #include <cstdint>
 #include <cstdio>
 #include <limits>
+#include <memory>
 #include <utility>
+
+#include "data/file_util.h"
 
 namespace ivory {
 namespace {
 
 // ---------------------------------------------------------------------------------------------
-// A 5x7 bitmap font for ASCII 32..126 (the classic HD44780-style glyphs): five columns per
-// glyph, bit 0 the top row. g, j, p, q and y are redrawn below with descenders (rows 7 and 8),
-// since without one "g" reads as "9".
-const uint8_t kFont[95][5] = {
-    {0x00, 0x00, 0x00, 0x00, 0x00},  // ' '
-    {0x00, 0x00, 0x5F, 0x00, 0x00},  // !
-    {0x00, 0x07, 0x00, 0x07, 0x00},  // "
-    {0x14, 0x7F, 0x14, 0x7F, 0x14},  // #
-    {0x24, 0x2A, 0x7F, 0x2A, 0x12},  // $
-    {0x23, 0x13, 0x08, 0x64, 0x62},  // %
-    {0x36, 0x49, 0x55, 0x22, 0x50},  // &
-    {0x00, 0x05, 0x03, 0x00, 0x00},  // '
-    {0x00, 0x1C, 0x22, 0x41, 0x00},  // (
-    {0x00, 0x41, 0x22, 0x1C, 0x00},  // )
-    {0x08, 0x2A, 0x1C, 0x2A, 0x08},  // *
-    {0x08, 0x08, 0x3E, 0x08, 0x08},  // +
-    {0x00, 0x50, 0x30, 0x00, 0x00},  // ,
-    {0x08, 0x08, 0x08, 0x08, 0x08},  // -
-    {0x00, 0x60, 0x60, 0x00, 0x00},  // .
-    {0x20, 0x10, 0x08, 0x04, 0x02},  // /
-    {0x3E, 0x51, 0x49, 0x45, 0x3E},  // 0
-    {0x00, 0x42, 0x7F, 0x40, 0x00},  // 1
-    {0x42, 0x61, 0x51, 0x49, 0x46},  // 2
-    {0x21, 0x41, 0x45, 0x4B, 0x31},  // 3
-    {0x18, 0x14, 0x12, 0x7F, 0x10},  // 4
-    {0x27, 0x45, 0x45, 0x45, 0x39},  // 5
-    {0x3C, 0x4A, 0x49, 0x49, 0x30},  // 6
-    {0x01, 0x71, 0x09, 0x05, 0x03},  // 7
-    {0x36, 0x49, 0x49, 0x49, 0x36},  // 8
-    {0x06, 0x49, 0x49, 0x29, 0x1E},  // 9
-    {0x00, 0x36, 0x36, 0x00, 0x00},  // :
-    {0x00, 0x56, 0x36, 0x00, 0x00},  // ;
-    {0x08, 0x14, 0x22, 0x41, 0x00},  // <
-    {0x14, 0x14, 0x14, 0x14, 0x14},  // =
-    {0x00, 0x41, 0x22, 0x14, 0x08},  // >
-    {0x02, 0x01, 0x51, 0x09, 0x06},  // ?
-    {0x32, 0x49, 0x79, 0x41, 0x3E},  // @
-    {0x7E, 0x11, 0x11, 0x11, 0x7E},  // A
-    {0x7F, 0x49, 0x49, 0x49, 0x36},  // B
-    {0x3E, 0x41, 0x41, 0x41, 0x22},  // C
-    {0x7F, 0x41, 0x41, 0x22, 0x1C},  // D
-    {0x7F, 0x49, 0x49, 0x49, 0x41},  // E
-    {0x7F, 0x09, 0x09, 0x09, 0x01},  // F
-    {0x3E, 0x41, 0x49, 0x49, 0x7A},  // G
-    {0x7F, 0x08, 0x08, 0x08, 0x7F},  // H
-    {0x00, 0x41, 0x7F, 0x41, 0x00},  // I
-    {0x20, 0x40, 0x41, 0x3F, 0x01},  // J
-    {0x7F, 0x08, 0x14, 0x22, 0x41},  // K
-    {0x7F, 0x40, 0x40, 0x40, 0x40},  // L
-    {0x7F, 0x02, 0x0C, 0x02, 0x7F},  // M
-    {0x7F, 0x04, 0x08, 0x10, 0x7F},  // N
-    {0x3E, 0x41, 0x41, 0x41, 0x3E},  // O
-    {0x7F, 0x09, 0x09, 0x09, 0x06},  // P
-    {0x3E, 0x41, 0x51, 0x21, 0x5E},  // Q
-    {0x7F, 0x09, 0x19, 0x29, 0x46},  // R
-    {0x46, 0x49, 0x49, 0x49, 0x31},  // S
-    {0x01, 0x01, 0x7F, 0x01, 0x01},  // T
-    {0x3F, 0x40, 0x40, 0x40, 0x3F},  // U
-    {0x1F, 0x20, 0x40, 0x20, 0x1F},  // V
-    {0x3F, 0x40, 0x38, 0x40, 0x3F},  // W
-    {0x63, 0x14, 0x08, 0x14, 0x63},  // X
-    {0x07, 0x08, 0x70, 0x08, 0x07},  // Y
-    {0x61, 0x51, 0x49, 0x45, 0x43},  // Z
-    {0x00, 0x7F, 0x41, 0x41, 0x00},  // [
-    {0x02, 0x04, 0x08, 0x10, 0x20},  // backslash
-    {0x00, 0x41, 0x41, 0x7F, 0x00},  // ]
-    {0x04, 0x02, 0x01, 0x02, 0x04},  // ^
-    {0x40, 0x40, 0x40, 0x40, 0x40},  // _
-    {0x00, 0x01, 0x02, 0x04, 0x00},  // `
-    {0x20, 0x54, 0x54, 0x54, 0x78},  // a
-    {0x7F, 0x48, 0x44, 0x44, 0x38},  // b
-    {0x38, 0x44, 0x44, 0x44, 0x20},  // c
-    {0x38, 0x44, 0x44, 0x48, 0x7F},  // d
-    {0x38, 0x54, 0x54, 0x54, 0x18},  // e
-    {0x08, 0x7E, 0x09, 0x01, 0x02},  // f
-    {0x08, 0x14, 0x54, 0x54, 0x3C},  // g
-    {0x7F, 0x08, 0x04, 0x04, 0x78},  // h
-    {0x00, 0x44, 0x7D, 0x40, 0x00},  // i
-    {0x20, 0x40, 0x44, 0x3D, 0x00},  // j
-    {0x7F, 0x10, 0x28, 0x44, 0x00},  // k
-    {0x00, 0x41, 0x7F, 0x40, 0x00},  // l
-    {0x7C, 0x04, 0x18, 0x04, 0x78},  // m
-    {0x7C, 0x08, 0x04, 0x04, 0x78},  // n
-    {0x38, 0x44, 0x44, 0x44, 0x38},  // o
-    {0x7C, 0x14, 0x14, 0x14, 0x08},  // p
-    {0x08, 0x14, 0x14, 0x18, 0x7C},  // q
-    {0x7C, 0x08, 0x04, 0x04, 0x08},  // r
-    {0x48, 0x54, 0x54, 0x54, 0x20},  // s
-    {0x04, 0x3F, 0x44, 0x40, 0x20},  // t
-    {0x3C, 0x40, 0x40, 0x20, 0x7C},  // u
-    {0x1C, 0x20, 0x40, 0x20, 0x1C},  // v
-    {0x3C, 0x40, 0x30, 0x40, 0x3C},  // w
-    {0x44, 0x28, 0x10, 0x28, 0x44},  // x
-    {0x0C, 0x50, 0x50, 0x50, 0x3C},  // y
-    {0x44, 0x64, 0x54, 0x4C, 0x44},  // z
-    {0x00, 0x08, 0x36, 0x41, 0x00},  // {
-    {0x00, 0x00, 0x7F, 0x00, 0x00},  // |
-    {0x00, 0x41, 0x36, 0x08, 0x00},  // }
-    {0x02, 0x01, 0x02, 0x04, 0x02},  // ~
-};
-struct Descender {
-  char c;
-  uint16_t columns[5];
-};
-const Descender kDescenders[] = {{'g', {0x038, 0x144, 0x144, 0x144, 0x0FC}},
-                                 {'j', {0x080, 0x100, 0x104, 0x0FD, 0x000}},
-                                 {'p', {0x1FC, 0x044, 0x044, 0x044, 0x038}},
-                                 {'q', {0x038, 0x044, 0x044, 0x044, 0x1FC}},
-                                 {'y', {0x03C, 0x140, 0x140, 0x140, 0x0FC}}};
-constexpr int kGlyphAdvance = 6;  // 5 columns and one blank
-constexpr int kGlyphHeight = 7;   // above the baseline; descenders take two rows more
-constexpr int kGlyphRows = 9;
-
-// Column `col` of the glyph of `code` (printable ASCII), bit 0 the top row.
-uint16_t GlyphColumn(int code, int col) {
-  for (const Descender& d : kDescenders) {
-    if (d.c == code) return d.columns[col];
-  }
-  return kFont[code - 32][col];
-}
-
-int TextWidth(const std::string& s, int scale) {
-  return s.empty() ? 0 : scale * (kGlyphAdvance * static_cast<int>(s.size()) - 1);
-}
-
-// ---------------------------------------------------------------------------------------------
-// An RGB canvas of display values with a clip rectangle. Pixel (i, j) covers [i, i+1) x [j, j+1),
-// its centre is (i + 0.5, j + 0.5).
-class Canvas {
- public:
-  Canvas(int width, int height, const Rgb& background)
-      : width_(width), height_(height), pixels_(size_t(width) * height, background) {
-    ResetClip();
-  }
-
-  void SetClip(const PixelRect& r) {
-    clip_ = {std::max(0, r.x0), std::max(0, r.y0), std::min(width_, r.x1), std::min(height_, r.y1)};
-  }
-  void ResetClip() { clip_ = {0, 0, width_, height_}; }
-
-  void Blend(int x, int y, const Rgb& c, double alpha) {
-    if (!clip_.Contains(x, y) || !(alpha > 0)) return;
-    Rgb& p = pixels_[size_t(y) * width_ + x];
-    p = alpha >= 1 ? c : (1 - alpha) * p + alpha * c;
-  }
-
-  void FillRect(const PixelRect& r, const Rgb& c) {
-    for (int y = r.y0; y < r.y1; ++y) {
-      for (int x = r.x0; x < r.x1; ++x) Blend(x, y, c, 1.0);
-    }
-  }
-
-  // One-pixel outline just inside r.
-  void Frame(const PixelRect& r, const Rgb& c) {
-    FillRect({r.x0, r.y0, r.x1, r.y0 + 1}, c);
-    FillRect({r.x0, r.y1 - 1, r.x1, r.y1}, c);
-    FillRect({r.x0, r.y0, r.x0 + 1, r.y1}, c);
-    FillRect({r.x1 - 1, r.y0, r.x1, r.y1}, c);
-  }
-
-  // A segment of the given width with round caps, anti-aliased by the distance of each pixel
-  // centre to the segment (coverage 1 within width/2 - 1/2, so its core has the exact colour).
-  // With dash_on > 0 the stroke is on along arc lengths s (measured from *dash_phase at a, which
-  // advances by the segment's length) where s mod (dash_on + dash_off) < dash_on.
-  void Segment(double ax, double ay, double bx, double by, double width, const Rgb& c,
-               double dash_on = 0, double dash_off = 0, double* dash_phase = nullptr) {
-    const double dx = bx - ax, dy = by - ay;
-    const double len2 = dx * dx + dy * dy;
-    const double len = std::sqrt(len2);
-    const double r = 0.5 * width + 0.5;
-    const int x0 = static_cast<int>(std::floor(std::min(ax, bx) - r));
-    const int x1 = static_cast<int>(std::ceil(std::max(ax, bx) + r));
-    const int y0 = static_cast<int>(std::floor(std::min(ay, by) - r));
-    const int y1 = static_cast<int>(std::ceil(std::max(ay, by) + r));
-    const double phase = dash_phase != nullptr ? *dash_phase : 0.0;
-    for (int y = std::max(y0, clip_.y0); y <= std::min(y1, clip_.y1 - 1); ++y) {
-      for (int x = std::max(x0, clip_.x0); x <= std::min(x1, clip_.x1 - 1); ++x) {
-        const double px = x + 0.5 - ax, py = y + 0.5 - ay;
-        const double t = len2 > 0 ? std::clamp((px * dx + py * dy) / len2, 0.0, 1.0) : 0.0;
-        const double ex = px - t * dx, ey = py - t * dy;
-        const double coverage = std::clamp(r - std::sqrt(ex * ex + ey * ey), 0.0, 1.0);
-        if (coverage <= 0) continue;
-        if (dash_on > 0) {
-          const double s = std::fmod(phase + t * len, dash_on + dash_off);
-          if (s >= dash_on) continue;
-        }
-        Blend(x, y, c, coverage);
-      }
-    }
-    if (dash_phase != nullptr) *dash_phase = std::fmod(phase + len, dash_on + dash_off);
-  }
-
-  void Dot(double cx, double cy, double radius, const Rgb& c) {
-    Segment(cx, cy, cx, cy, 2 * radius, c);
-  }
-
-  // Text with its top-left corner at (x, y), each font pixel `scale` x `scale`.
-  void Text(int x, int y, const std::string& s, int scale, const Rgb& c) {
-    for (size_t i = 0; i < s.size(); ++i) {
-      int code = static_cast<unsigned char>(s[i]);
-      if (code < 32 || code > 126) code = '?';
-      const int gx = x + static_cast<int>(i) * kGlyphAdvance * scale;
-      for (int col = 0; col < 5; ++col) {
-        const uint16_t bits = GlyphColumn(code, col);
-        for (int row = 0; row < kGlyphRows; ++row) {
-          if ((bits >> row) & 1) {
-            FillRect(
-                {gx + col * scale, y + row * scale, gx + (col + 1) * scale, y + (row + 1) * scale},
-                c);
-          }
-        }
-      }
-    }
-  }
-
-  Image ToImage() const {
-    Image img(width_, height_, 3);
-    for (size_t i = 0; i < pixels_.size(); ++i) {
-      for (int c = 0; c < 3; ++c) img.pixels[3 * i + c] = static_cast<float>(pixels_[i][c]);
-    }
-    return img;
-  }
-
- private:
-  int width_, height_;
-  std::vector<Rgb> pixels_;
-  PixelRect clip_;
-};
-
-// ---------------------------------------------------------------------------------------------
-// Geometry and axes.
+// Geometry and style.
 
 constexpr int kWidth = 1200;
 constexpr int kHeight = 450;
 constexpr int kPanelWidth = kWidth / 2;
 constexpr int kMarginLeft = 84, kMarginRight = 20, kMarginTop = 40, kMarginBottom = 62;
-constexpr int kTextScale = 2;
-constexpr int kTextHeight = kGlyphHeight * kTextScale;
+constexpr const char* kFontFamily = "DejaVu Sans";
+constexpr double kFontSize = 15.0;  // pixels (the em size)
+constexpr int kTextHeight = 14;     // the vertical room a line of labels takes
 constexpr double kLineWidth = 2.0;
-constexpr double kDashOn = 9.0, kDashOff = 6.0;
+const double kDash[2] = {9.0, 6.0};  // on, off
 constexpr int kSpill = 4;
 constexpr int kLegendSample = 34;  // length of the line sample in the legend
 constexpr int kLegendRow = 22;
@@ -261,6 +38,69 @@ const Rgb kInk = Rgb::Constant(0.15);
 const Rgb kGrid = Rgb::Constant(0.9);
 const Rgb kMinorGrid = Rgb::Constant(0.96);
 const Rgb kFrameColor = Rgb::Constant(0.35);
+
+using SurfacePtr = std::unique_ptr<cairo_surface_t, decltype(&cairo_surface_destroy)>;
+using ContextPtr = std::unique_ptr<cairo_t, decltype(&cairo_destroy)>;
+
+// The same font and unhinted metrics on every surface, so that the PNG, the SVG and the layout
+// (measured on a scratch surface) agree on every text width.
+void SetFont(cairo_t* cr) {
+  cairo_select_font_face(cr, kFontFamily, CAIRO_FONT_SLANT_NORMAL, CAIRO_FONT_WEIGHT_NORMAL);
+  cairo_set_font_size(cr, kFontSize);
+  cairo_font_options_t* options = cairo_font_options_create();
+  cairo_font_options_set_hint_metrics(options, CAIRO_HINT_METRICS_OFF);
+  cairo_font_options_set_hint_style(options, CAIRO_HINT_STYLE_NONE);
+  cairo_font_options_set_antialias(options, CAIRO_ANTIALIAS_GRAY);
+  cairo_set_font_options(cr, options);
+  cairo_font_options_destroy(options);
+}
+
+double TextWidth(cairo_t* cr, const std::string& s) {
+  cairo_text_extents_t e;
+  cairo_text_extents(cr, s.c_str(), &e);
+  return e.x_advance;
+}
+
+// Height of the digits and capitals above the baseline, for centring labels on ticks.
+double CapHeight(cairo_t* cr) {
+  cairo_text_extents_t e;
+  cairo_text_extents(cr, "0", &e);
+  return -e.y_bearing;
+}
+
+void SetColor(cairo_t* cr, const Rgb& c) { cairo_set_source_rgb(cr, c[0], c[1], c[2]); }
+
+// Text whose baseline starts at x - align * width (align 0: left, 0.5: centred, 1: right).
+void ShowText(cairo_t* cr, const std::string& s, double x, double baseline, double align,
+              const Rgb& c) {
+  SetColor(cr, c);
+  cairo_move_to(cr, x - align * TextWidth(cr, s), baseline);
+  cairo_show_text(cr, s.c_str());
+  cairo_new_path(cr);
+}
+
+// Rectangles on whole pixels are filled exactly (no blending at their edges) on image surfaces.
+void FillRect(cairo_t* cr, const PixelRect& r, const Rgb& c) {
+  SetColor(cr, c);
+  cairo_rectangle(cr, r.x0, r.y0, r.x1 - r.x0, r.y1 - r.y0);
+  cairo_fill(cr);
+}
+
+// One-pixel outline just inside r.
+void Frame(cairo_t* cr, const PixelRect& r, const Rgb& c) {
+  FillRect(cr, {r.x0, r.y0, r.x1, r.y0 + 1}, c);
+  FillRect(cr, {r.x0, r.y1 - 1, r.x1, r.y1}, c);
+  FillRect(cr, {r.x0, r.y0, r.x0 + 1, r.y1}, c);
+  FillRect(cr, {r.x1 - 1, r.y0, r.x1, r.y1}, c);
+}
+
+void Clip(cairo_t* cr, const PixelRect& r) {
+  cairo_rectangle(cr, r.x0, r.y0, r.x1 - r.x0, r.y1 - r.y0);
+  cairo_clip(cr);
+}
+
+// ---------------------------------------------------------------------------------------------
+// Axes.
 
 bool Showable(double v) { return std::isfinite(v) && v > 0; }
 
@@ -406,6 +246,158 @@ bool CheckSeries(const std::vector<ConvergenceSeries>& series, std::string* erro
   return true;
 }
 
+// A polyline of width kLineWidth with round caps and joins, dashed or solid.
+void StrokeCurve(cairo_t* cr, const std::vector<std::pair<double, double>>& points, bool dashed) {
+  if (points.size() < 2) return;
+  cairo_move_to(cr, points[0].first, points[0].second);
+  for (size_t i = 1; i < points.size(); ++i) cairo_line_to(cr, points[i].first, points[i].second);
+  cairo_set_dash(cr, kDash, dashed ? 2 : 0, 0.0);
+  cairo_stroke(cr);
+  cairo_set_dash(cr, nullptr, 0, 0.0);
+}
+
+void Dot(cairo_t* cr, double x, double y, double radius) {
+  cairo_new_sub_path(cr);
+  cairo_arc(cr, x, y, radius, 0, 2 * M_PI);
+  cairo_fill(cr);
+}
+
+// Draws the whole picture on `cr` (kWidth x kHeight user units, one per pixel). With
+// `exact_curves` the curves and their legend samples are not anti-aliased, so that an image
+// surface shows them in the series' exact colours.
+void DrawConvergencePlot(cairo_t* cr, const std::vector<ConvergenceSeries>& series,
+                         const ConvergencePlotLayout& layout, bool exact_curves) {
+  SetFont(cr);
+  const double cap = CapHeight(cr);
+  cairo_set_line_width(cr, kLineWidth);
+  cairo_set_line_cap(cr, CAIRO_LINE_CAP_ROUND);
+  cairo_set_line_join(cr, CAIRO_LINE_JOIN_ROUND);
+  FillRect(cr, {0, 0, layout.width, layout.height}, kBackground);
+  const Axis loss_axis = LossAxis(series);
+  const cairo_antialias_t curve_antialias =
+      exact_curves ? CAIRO_ANTIALIAS_NONE : CAIRO_ANTIALIAS_DEFAULT;
+
+  for (int panel = 0; panel < 2; ++panel) {
+    const bool seconds = panel == 1;
+    const Mapping map{panel == 0 ? layout.iteration_plot : layout.seconds_plot,
+                      XAxis(series, seconds), loss_axis};
+    const PixelRect& area = map.area;
+
+    // Grid: every decade, and 2..9 times it when there are few decades.
+    const int decades = static_cast<int>(std::lround(loss_axis.hi - loss_axis.lo));
+    const int label_every = std::max(1, (decades + 7) / 8);
+    cairo_save(cr);
+    Clip(cr, area);
+    if (decades <= 4) {
+      for (int d = static_cast<int>(loss_axis.lo); d < static_cast<int>(loss_axis.hi); ++d) {
+        for (int k = 2; k <= 9; ++k) {
+          const int y = static_cast<int>(std::floor(map.Y(k * std::pow(10.0, d))));
+          FillRect(cr, {area.x0, y, area.x1, y + 1}, kMinorGrid);
+        }
+      }
+    }
+    for (int d = static_cast<int>(loss_axis.lo); d <= static_cast<int>(loss_axis.hi); ++d) {
+      const int y = std::min(area.y1 - 1, static_cast<int>(std::floor(map.Y(std::pow(10.0, d)))));
+      FillRect(cr, {area.x0, y, area.x1, y + 1}, kGrid);
+    }
+    // Iterations are whole numbers: no ticks between them.
+    const double step = std::max(seconds ? 0.0 : 1.0, NiceStep(map.x.hi - map.x.lo, 6));
+    std::vector<double> xticks;
+    for (double v = std::ceil(map.x.lo / step) * step; v <= map.x.hi + 1e-9 * step; v += step) {
+      xticks.push_back(v);
+    }
+    for (double v : xticks) {
+      const int x = static_cast<int>(std::floor(map.X(v)));
+      FillRect(cr, {x, area.y0, x + 1, area.y1}, kGrid);
+    }
+    cairo_restore(cr);
+
+    // Curves: held-out first, so that the solid train line stays on top. They may spill a few
+    // pixels past the frame, so that a point on the decade at the edge is seen whole.
+    cairo_save(cr);
+    Clip(cr, {area.x0 - kSpill, area.y0 - kSpill, area.x1 + kSpill, area.y1 + kSpill});
+    cairo_set_antialias(cr, curve_antialias);
+    for (size_t si = 0; si < series.size(); ++si) {
+      const ConvergenceSeries& s = series[si];
+      if (s.holdout_loss.empty()) continue;
+      SetColor(cr, ConvergenceSeriesColor(static_cast<int>(si)));
+      const auto points = CurvePoints(map, seconds ? s.seconds : s.iteration, s.holdout_loss);
+      StrokeCurve(cr, points, /*dashed=*/true);
+      // Held-out losses are sparse: mark where they were evaluated.
+      if (points.size() <= 60) {
+        for (const auto& p : points) Dot(cr, p.first, p.second, 2.5);
+      }
+    }
+    for (size_t si = 0; si < series.size(); ++si) {
+      const ConvergenceSeries& s = series[si];
+      SetColor(cr, ConvergenceSeriesColor(static_cast<int>(si)));
+      const auto points = CurvePoints(map, seconds ? s.seconds : s.iteration, s.train_loss);
+      if (points.size() == 1) Dot(cr, points[0].first, points[0].second, 3.0);
+      StrokeCurve(cr, points, /*dashed=*/false);
+    }
+    cairo_restore(cr);
+
+    // Frame, ticks and labels.
+    Frame(cr, {area.x0 - 1, area.y0 - 1, area.x1 + 1, area.y1 + 1}, kFrameColor);
+    for (int d = static_cast<int>(loss_axis.lo); d <= static_cast<int>(loss_axis.hi); ++d) {
+      const int y = std::min(area.y1 - 1, static_cast<int>(std::floor(map.Y(std::pow(10.0, d)))));
+      FillRect(cr, {area.x0 - 7, y, area.x0 - 1, y + 1}, kInk);
+      if ((d - static_cast<int>(loss_axis.lo)) % label_every != 0) continue;
+      ShowText(cr, FormatDecade(d), area.x0 - 11, y + 0.5 + cap / 2, 1.0, kInk);
+    }
+    if (decades <= 4) {
+      for (int d = static_cast<int>(loss_axis.lo); d < static_cast<int>(loss_axis.hi); ++d) {
+        for (int k = 2; k <= 9; ++k) {
+          const int y = static_cast<int>(std::floor(map.Y(k * std::pow(10.0, d))));
+          FillRect(cr, {area.x0 - 4, y, area.x0 - 1, y + 1}, kInk);
+        }
+      }
+    }
+    for (double v : xticks) {
+      const int x = static_cast<int>(std::floor(map.X(v)));
+      FillRect(cr, {x, area.y1 + 1, x + 1, area.y1 + 7}, kInk);
+      ShowText(cr, FormatTick(v, step), x + 0.5, area.y1 + 11 + cap, 0.5, kInk);
+    }
+    const double centre = 0.5 * (area.x0 + area.x1);
+    ShowText(cr, seconds ? "wall time (s)" : "iteration", centre,
+             area.y1 + 11 + kTextHeight + 10 + cap, 0.5, kInk);
+    ShowText(cr, seconds ? "loss vs wall time" : "loss vs iteration", centre, 12 + cap, 0.5, kInk);
+  }
+
+  // Legend.
+  const std::vector<std::string> entries = LegendEntries(series);
+  if (entries.empty()) return;
+  const PixelRect& r = layout.legend;
+  FillRect(cr, r, kBackground);
+  Frame(cr, r, kFrameColor);
+  cairo_save(cr);
+  Clip(cr, {r.x0 + 1, r.y0 + 1, r.x1 - 1, r.y1 - 1});
+  int row = 0;
+  for (size_t si = 0; si < series.size(); ++si) {
+    const Rgb color = ConvergenceSeriesColor(static_cast<int>(si));
+    for (int holdout = 0; holdout < (HasHoldout(series[si]) ? 2 : 1); ++holdout) {
+      const double line_y = r.y0 + kLegendPad + row * kLegendRow + kTextHeight / 2.0;
+      const double x0 = r.x0 + kLegendPad, x1 = x0 + kLegendSample;
+      cairo_set_antialias(cr, curve_antialias);
+      SetColor(cr, color);
+      StrokeCurve(cr, {{x0, line_y}, {x1, line_y}}, holdout != 0);
+      cairo_set_antialias(cr, CAIRO_ANTIALIAS_DEFAULT);
+      ShowText(cr, entries[row], x1 + kLegendPad, line_y + cap / 2, 0.0, kInk);
+      ++row;
+    }
+  }
+  cairo_restore(cr);
+}
+
+std::string CairoError(cairo_status_t status) {
+  return std::string("cairo: ") + cairo_status_to_string(status);
+}
+
+cairo_status_t AppendToString(void* closure, const unsigned char* data, unsigned int length) {
+  static_cast<std::string*>(closure)->append(reinterpret_cast<const char*>(data), length);
+  return CAIRO_STATUS_SUCCESS;
+}
+
 }  // namespace
 
 Rgb ConvergenceSeriesColor(int index) {
@@ -424,12 +416,17 @@ ConvergencePlotLayout LayoutConvergencePlot(const std::vector<ConvergenceSeries>
   layout.iteration_plot = PlotArea(0);
   layout.seconds_plot = PlotArea(1);
 
+  // Text widths from the font the picture is drawn with, measured on a scratch surface.
   const std::vector<std::string> entries = LegendEntries(series);
-  int text_width = 0;
-  for (const std::string& e : entries) text_width = std::max(text_width, TextWidth(e, kTextScale));
+  SurfacePtr scratch(cairo_image_surface_create(CAIRO_FORMAT_RGB24, 1, 1), &cairo_surface_destroy);
+  ContextPtr cr(cairo_create(scratch.get()), &cairo_destroy);
+  SetFont(cr.get());
+  double text_width = 0;
+  for (const std::string& e : entries) text_width = std::max(text_width, TextWidth(cr.get(), e));
   const PixelRect& area = layout.iteration_plot;
-  const int w = std::min(area.x1 - area.x0 - 2 * kLegendPad,
-                         2 * kLegendPad + kLegendSample + kLegendPad + text_width);
+  const int w =
+      std::min(area.x1 - area.x0 - 2 * kLegendPad, 2 * kLegendPad + kLegendSample + kLegendPad +
+                                                       static_cast<int>(std::ceil(text_width)));
   const int h = std::min(area.y1 - area.y0 - 2 * kLegendPad,
                          2 * kLegendPad + static_cast<int>(entries.size()) * kLegendRow - 8);
   // Candidate corners, in order of preference (curves that decrease leave the top right empty).
@@ -469,133 +466,26 @@ bool RenderConvergencePlot(const std::vector<ConvergenceSeries>& series, Image* 
                            std::string* error) {
   if (!CheckSeries(series, error)) return false;
   const ConvergencePlotLayout layout = LayoutConvergencePlot(series);
-  Canvas canvas(layout.width, layout.height, kBackground);
-  const Axis loss_axis = LossAxis(series);
-
-  for (int panel = 0; panel < 2; ++panel) {
-    const bool seconds = panel == 1;
-    const Mapping map{panel == 0 ? layout.iteration_plot : layout.seconds_plot,
-                      XAxis(series, seconds), loss_axis};
-    const PixelRect& area = map.area;
-
-    // Grid: every decade, and 2..9 times it when there are few decades.
-    const int decades = static_cast<int>(std::lround(loss_axis.hi - loss_axis.lo));
-    const int label_every = std::max(1, (decades + 7) / 8);
-    canvas.SetClip(area);
-    if (decades <= 4) {
-      for (int d = static_cast<int>(loss_axis.lo); d < static_cast<int>(loss_axis.hi); ++d) {
-        for (int k = 2; k <= 9; ++k) {
-          const int y = static_cast<int>(std::floor(map.Y(k * std::pow(10.0, d))));
-          canvas.FillRect({area.x0, y, area.x1, y + 1}, kMinorGrid);
-        }
-      }
-    }
-    for (int d = static_cast<int>(loss_axis.lo); d <= static_cast<int>(loss_axis.hi); ++d) {
-      const int y = std::min(area.y1 - 1, static_cast<int>(std::floor(map.Y(std::pow(10.0, d)))));
-      canvas.FillRect({area.x0, y, area.x1, y + 1}, kGrid);
-    }
-    // Iterations are whole numbers: no ticks between them.
-    const double step = std::max(seconds ? 0.0 : 1.0, NiceStep(map.x.hi - map.x.lo, 6));
-    std::vector<double> xticks;
-    for (double v = std::ceil(map.x.lo / step) * step; v <= map.x.hi + 1e-9 * step; v += step) {
-      xticks.push_back(v);
-    }
-    for (double v : xticks) {
-      const int x = static_cast<int>(std::floor(map.X(v)));
-      canvas.FillRect({x, area.y0, x + 1, area.y1}, kGrid);
-    }
-
-    // Curves: held-out first, so that the solid train line stays on top. They may spill a few
-    // pixels past the frame, so that a point on the decade at the edge is seen whole.
-    canvas.SetClip({area.x0 - kSpill, area.y0 - kSpill, area.x1 + kSpill, area.y1 + kSpill});
-    for (size_t si = 0; si < series.size(); ++si) {
-      const ConvergenceSeries& s = series[si];
-      const Rgb color = ConvergenceSeriesColor(static_cast<int>(si));
-      const std::vector<double>& x = seconds ? s.seconds : s.iteration;
-      if (!s.holdout_loss.empty()) {
-        const auto points = CurvePoints(map, x, s.holdout_loss);
-        double phase = 0;
-        for (size_t i = 0; i + 1 < points.size(); ++i) {
-          canvas.Segment(points[i].first, points[i].second, points[i + 1].first,
-                         points[i + 1].second, kLineWidth, color, kDashOn, kDashOff, &phase);
-        }
-        // Held-out losses are sparse: mark where they were evaluated.
-        if (points.size() <= 60) {
-          for (const auto& p : points) canvas.Dot(p.first, p.second, 2.5, color);
-        }
-      }
-    }
-    for (size_t si = 0; si < series.size(); ++si) {
-      const ConvergenceSeries& s = series[si];
-      const Rgb color = ConvergenceSeriesColor(static_cast<int>(si));
-      const auto points = CurvePoints(map, seconds ? s.seconds : s.iteration, s.train_loss);
-      if (points.size() == 1) canvas.Dot(points[0].first, points[0].second, 3.0, color);
-      for (size_t i = 0; i + 1 < points.size(); ++i) {
-        canvas.Segment(points[i].first, points[i].second, points[i + 1].first, points[i + 1].second,
-                       kLineWidth, color);
-      }
-    }
-    canvas.ResetClip();
-
-    // Frame, ticks and labels.
-    canvas.Frame({area.x0 - 1, area.y0 - 1, area.x1 + 1, area.y1 + 1}, kFrameColor);
-    for (int d = static_cast<int>(loss_axis.lo); d <= static_cast<int>(loss_axis.hi); ++d) {
-      const int y = std::min(area.y1 - 1, static_cast<int>(std::floor(map.Y(std::pow(10.0, d)))));
-      canvas.FillRect({area.x0 - 7, y, area.x0 - 1, y + 1}, kInk);
-      if ((d - static_cast<int>(loss_axis.lo)) % label_every != 0) continue;
-      const std::string label = FormatDecade(d);
-      canvas.Text(area.x0 - 11 - TextWidth(label, kTextScale), y - kTextHeight / 2, label,
-                  kTextScale, kInk);
-    }
-    if (decades <= 4) {
-      for (int d = static_cast<int>(loss_axis.lo); d < static_cast<int>(loss_axis.hi); ++d) {
-        for (int k = 2; k <= 9; ++k) {
-          const int y = static_cast<int>(std::floor(map.Y(k * std::pow(10.0, d))));
-          canvas.FillRect({area.x0 - 4, y, area.x0 - 1, y + 1}, kInk);
-        }
-      }
-    }
-    for (double v : xticks) {
-      const int x = static_cast<int>(std::floor(map.X(v)));
-      canvas.FillRect({x, area.y1 + 1, x + 1, area.y1 + 7}, kInk);
-      const std::string label = FormatTick(v, step);
-      canvas.Text(x - TextWidth(label, kTextScale) / 2, area.y1 + 11, label, kTextScale, kInk);
-    }
-    const std::string xlabel = seconds ? "wall time (s)" : "iteration";
-    canvas.Text((area.x0 + area.x1 - TextWidth(xlabel, kTextScale)) / 2,
-                area.y1 + 11 + kTextHeight + 10, xlabel, kTextScale, kInk);
-    const std::string title = seconds ? "loss vs wall time" : "loss vs iteration";
-    canvas.Text((area.x0 + area.x1 - TextWidth(title, kTextScale)) / 2, 12, title, kTextScale,
-                kInk);
+  SurfacePtr surface(cairo_image_surface_create(CAIRO_FORMAT_RGB24, layout.width, layout.height),
+                     &cairo_surface_destroy);
+  ContextPtr cr(cairo_create(surface.get()), &cairo_destroy);
+  DrawConvergencePlot(cr.get(), series, layout, /*exact_curves=*/true);
+  cairo_surface_flush(surface.get());
+  if (cairo_status(cr.get()) != CAIRO_STATUS_SUCCESS) {
+    *error = CairoError(cairo_status(cr.get()));
+    return false;
   }
-
-  // Legend.
-  const std::vector<std::string> entries = LegendEntries(series);
-  if (!entries.empty()) {
-    const PixelRect& r = layout.legend;
-    canvas.FillRect(r, kBackground);
-    canvas.Frame(r, kFrameColor);
-    canvas.SetClip({r.x0 + 1, r.y0 + 1, r.x1 - 1, r.y1 - 1});
-    int row = 0;
-    for (size_t si = 0; si < series.size(); ++si) {
-      const Rgb color = ConvergenceSeriesColor(static_cast<int>(si));
-      for (int holdout = 0; holdout < (HasHoldout(series[si]) ? 2 : 1); ++holdout) {
-        const int y = r.y0 + kLegendPad + row * kLegendRow;
-        const double line_y = y + kTextHeight / 2.0;
-        const double x0 = r.x0 + kLegendPad, x1 = x0 + kLegendSample;
-        if (holdout) {
-          double phase = 0;
-          canvas.Segment(x0, line_y, x1, line_y, kLineWidth, color, kDashOn, kDashOff, &phase);
-        } else {
-          canvas.Segment(x0, line_y, x1, line_y, kLineWidth, color);
-        }
-        canvas.Text(static_cast<int>(x1) + kLegendPad, y, entries[row], kTextScale, kInk);
-        ++row;
-      }
+  // RGB24: one native-endian 32-bit word per pixel, 0x00RRGGBB.
+  const unsigned char* data = cairo_image_surface_get_data(surface.get());
+  const int stride = cairo_image_surface_get_stride(surface.get());
+  Image img(layout.width, layout.height, 3);
+  for (int y = 0; y < img.height; ++y) {
+    const auto* row = reinterpret_cast<const uint32_t*>(data + size_t(y) * stride);
+    for (int x = 0; x < img.width; ++x) {
+      for (int c = 0; c < 3; ++c) img.at(x, y, c) = ((row[x] >> (16 - 8 * c)) & 0xFF) / 255.f;
     }
-    canvas.ResetClip();
   }
-  *picture = canvas.ToImage();
+  *picture = std::move(img);
   return true;
 }
 
@@ -606,8 +496,35 @@ bool WriteConvergencePlot(const std::string& path, const std::vector<Convergence
     *error = "cannot write " + path + ": " + *error;
     return false;
   }
-  // The canvas holds display values: written as they are, not sRGB-encoded again.
+  // The surface holds display values: written as they are, not sRGB-encoded again.
   return WriteMaskPng(path, picture, error);
+}
+
+bool WriteConvergencePlotSvg(const std::string& path, const std::vector<ConvergenceSeries>& series,
+                             std::string* error) {
+  if (!CheckSeries(series, error)) {
+    *error = "cannot write " + path + ": " + *error;
+    return false;
+  }
+  const ConvergencePlotLayout layout = LayoutConvergencePlot(series);
+  std::string svg;
+  {
+    SurfacePtr surface(
+        cairo_svg_surface_create_for_stream(&AppendToString, &svg, layout.width, layout.height),
+        &cairo_surface_destroy);
+    // One SVG unit per pixel of the PNG (Cairo's default unit is the point).
+    cairo_svg_surface_set_document_unit(surface.get(), CAIRO_SVG_UNIT_PX);
+    ContextPtr cr(cairo_create(surface.get()), &cairo_destroy);
+    DrawConvergencePlot(cr.get(), series, layout, /*exact_curves=*/false);
+    cairo_status_t status = cairo_status(cr.get());
+    cairo_surface_finish(surface.get());
+    if (status == CAIRO_STATUS_SUCCESS) status = cairo_surface_status(surface.get());
+    if (status != CAIRO_STATUS_SUCCESS) {
+      *error = "cannot write " + path + ": " + CairoError(status);
+      return false;
+    }
+  }
+  return WriteFileAtomic(path, svg, error);
 }
 
 }  // namespace ivory

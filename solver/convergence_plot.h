@@ -1,7 +1,6 @@
 // The convergence plot of a fit: loss against iteration and against wall-clock seconds, log
-// scale, one colour per run (for instance one per optimiser), written as a PNG that a person
-// looks at. Drawn by a small rasteriser of its own with a built-in 5x7 bitmap font, so that it
-// needs no plotting library.
+// scale, one colour per run (for instance one per optimiser), written as a PNG and as an SVG that
+// a person looks at. Drawn with Cairo, text in DejaVu Sans.
 #ifndef IVORY_SOLVER_CONVERGENCE_PLOT_H_
 #define IVORY_SOLVER_CONVERGENCE_PLOT_H_
 
@@ -47,10 +46,17 @@ ConvergencePlotLayout LayoutConvergencePlot(const std::vector<ConvergenceSeries>
 // around them; a lone point is drawn as a dot. Returns false with *error naming the series when
 // iteration, seconds and train_loss differ in length or holdout_loss is neither empty nor of that
 // length, and naming `path` when it cannot be written. The picture is also available unwritten:
+// RenderConvergencePlot draws the curves without anti-aliasing, so that their pixels have the
+// series' exact colour (ConvergenceSeriesColor); text is anti-aliased.
 bool RenderConvergencePlot(const std::vector<ConvergenceSeries>& series, Image* picture,
                            std::string* error);
+// An 8-bit PNG of RenderConvergencePlot, atomically.
 bool WriteConvergencePlot(const std::string& path, const std::vector<ConvergenceSeries>& series,
                           std::string* error);
+// The same picture as an SVG document (1200 x 450 px, anti-aliased curves; Cairo writes the text
+// as glyph outlines, so it needs no font to be shown), atomically. Same errors.
+bool WriteConvergencePlotSvg(const std::string& path, const std::vector<ConvergenceSeries>& series,
+                             std::string* error);
 
 }  // namespace ivory
 

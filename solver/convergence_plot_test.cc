@@ -3,7 +3,9 @@
 #include <gtest/gtest.h>
 
 #include <cmath>
+#include <fstream>
 #include <limits>
+#include <sstream>
 #include <string>
 #include <vector>
 
@@ -31,6 +33,19 @@ Image ReadPng(const std::string& path) {
   std::string error;
   EXPECT_TRUE(ReadImageRaw(path, &img, &error)) << error;
   return img;
+}
+
+std::string ReadText(const std::string& path) {
+  std::ifstream in(path, std::ios::binary);
+  std::stringstream text;
+  text << in.rdbuf();
+  return text.str();
+}
+
+int Count(const std::string& text, const std::string& what) {
+  int n = 0;
+  for (size_t at = text.find(what); at != std::string::npos; at = text.find(what, at + 1)) ++n;
+  return n;
 }
 
 bool HasColor(const Image& img, int x, int y, const Rgb& color) {
@@ -199,6 +214,50 @@ TEST(ConvergencePlotTest, SinglePointAndEmptyInputs) {
   // Many decades and huge iteration counts still render.
   ConvergenceSeries wide = Exponential("wide", 1000, 1e3, 0.05, 1e4);
   ASSERT_TRUE(WriteConvergencePlot(dir / "wide.png", {wide}, &error)) << error;
+}
+
+TEST(ConvergencePlotTest, SvgHasTheSizeTheCurvesAndTheLegendText) {
+  TempDir dir("convergence_plot");
+  ConvergenceSeries adam = Exponential("a", 100, 0.05, 0.03, 1.0);
+  adam.holdout_loss.assign(adam.train_loss.size(), kNaN);
+  for (size_t i = 0; i < adam.holdout_loss.size(); i += 10) {
+    adam.holdout_loss[i] = 2.0 * adam.train_loss[i];
+  }
+  ConvergenceSeries lbfgs = Exponential("lbfgs", 40, 0.03, 0.08, 2.0);
+  std::string error;
+  ASSERT_TRUE(WriteConvergencePlotSvg(dir / "short.svg", {adam, lbfgs}, &error)) << error;
+  const std::string svg = ReadText(dir / "short.svg");
+  EXPECT_EQ(svg.rfind("<?xml", 0), 0u) << svg.substr(0, 100);
+  EXPECT_NE(svg.find("<svg"), std::string::npos);
+  EXPECT_NE(svg.find("width=\"1200px\" height=\"450px\" viewBox=\"0 0 1200 450\""),
+            std::string::npos)
+      << svg.substr(0, 400);
+  EXPECT_NE(svg.find("</svg>"), std::string::npos);
+  // Both series' colours are stroked (Cairo writes colours as percentages), the held-out curve
+  // and its legend sample dashed 9 on, 6 off.
+  EXPECT_NE(svg.find("stroke:rgb(12.156863%,46.666667%,70.588235%)"), std::string::npos);
+  EXPECT_NE(svg.find("stroke:rgb(100%,49.803922%,5.490196%)"), std::string::npos);
+  EXPECT_EQ(Count(svg, "stroke-dasharray:9,6"), 3) << "two panels and the legend";
+
+  // Cairo writes text as glyph outlines, one <use> of a glyph symbol per character drawn: a
+  // label 9 characters longer adds exactly 9 of them, in the legend (the one place labels go).
+  adam.label = "abcdefghij";
+  ASSERT_TRUE(WriteConvergencePlotSvg(dir / "long.svg", {adam, lbfgs}, &error)) << error;
+  const std::string longer = ReadText(dir / "long.svg");
+  const std::string glyph_use = "<use xlink:href=\"#glyph";
+  EXPECT_GT(Count(svg, glyph_use), 50);
+  EXPECT_EQ(Count(longer, glyph_use) - Count(svg, glyph_use), 2 * 9)
+      << "\"abcdefghij train\" and \"abcdefghij held-out\"";
+
+  // Errors name the file, and nothing is left behind.
+  ConvergenceSeries bad = lbfgs;
+  bad.iteration.pop_back();
+  EXPECT_FALSE(WriteConvergencePlotSvg(dir / "bad.svg", {bad}, &error));
+  EXPECT_NE(error.find("bad.svg"), std::string::npos) << error;
+  EXPECT_NE(error.find("lbfgs"), std::string::npos) << error;
+  const std::string unwritable = dir / "missing/folder/c.svg";
+  EXPECT_FALSE(WriteConvergencePlotSvg(unwritable, {lbfgs}, &error));
+  EXPECT_NE(error.find(unwritable), std::string::npos) << error;
 }
 
 TEST(ConvergencePlotTest, Errors) {

@@ -49,6 +49,10 @@ Rgb Panel(const Image& pic, int p, int x, int y, int u, int dx = 0, int dy = 0) 
   return At(pic, p * (kW * u + kSideBySideSeparator) + x * u + dx, y * u + dy);
 }
 
+// RenderSideBySide encodes through OpenImageIO's built-in sRGB curve, a fast approximation within
+// 7.4e-6 of LinearToSrgb (measured over every 16-bit code), far inside an 8-bit step (3.9e-3).
+constexpr double kSrgbTolerance = 1e-5;
+
 void ExpectColor(const Rgb& actual, const Rgb& expected, double tol, const std::string& what) {
   EXPECT_LE((actual - expected).abs().maxCoeff(), tol)
       << what << ": (" << actual.transpose() << ") vs (" << expected.transpose() << ")";
@@ -117,7 +121,7 @@ TEST(SideBySideTest, SameExposureForPhotoAndFitFromValidPixels) {
         expected[c] = LinearToSrgb(std::min(1.f, photo.at(x, y, c) * float(exposure)));
       }
       for (int d = 0; d < u; ++d) {
-        ExpectColor(Panel(pic, 0, x, y, u, d, 1 - d), expected, 1e-6, "photo");
+        ExpectColor(Panel(pic, 0, x, y, u, d, 1 - d), expected, kSrgbTolerance, "photo");
       }
       if (x == 3 && y == 2) continue;
       ExpectColor(Panel(pic, 1, x, y, u), Panel(pic, 0, x, y, u), 0, "fit equals photo");
@@ -127,20 +131,20 @@ TEST(SideBySideTest, SameExposureForPhotoAndFitFromValidPixels) {
   const size_t i = size_t(2) * kW + 3;
   Rgb expected;
   for (int c = 0; c < 3; ++c) expected[c] = LinearToSrgb(std::min(1.0, fit[i][c]));
-  ExpectColor(Panel(pic, 1, 3, 2, u), expected, 1e-6, "changed fit pixel");
+  ExpectColor(Panel(pic, 1, 3, 2, u), expected, kSrgbTolerance, "changed fit pixel");
 
   // Without the mask the highlights are valid: 5 of 100 pixels reach past the 99th percentile,
   // which becomes 1000.
   ASSERT_TRUE(RenderSideBySide(photo, fit, Image(), {1}, &pic, &error)) << error;
   ExpectColor(Panel(pic, 0, 9, 9, 1),
-              Rgb(LinearToSrgb(1e-3f), LinearToSrgb(0.5e-3f), LinearToSrgb(0.25e-3f)), 1e-6,
-              "exposure from all pixels");
+              Rgb(LinearToSrgb(1e-3f), LinearToSrgb(0.5e-3f), LinearToSrgb(0.25e-3f)),
+              kSrgbTolerance, "exposure from all pixels");
   // An explicit exposure wins.
   SideBySideOptions options;
   options.exposure = 0.5;
   ASSERT_TRUE(RenderSideBySide(photo, fit, Image(), options, &pic, &error)) << error;
   ExpectColor(Panel(pic, 0, 9, 9, 1),
-              Rgb(LinearToSrgb(0.5f), LinearToSrgb(0.25f), LinearToSrgb(0.125f)), 1e-6,
+              Rgb(LinearToSrgb(0.5f), LinearToSrgb(0.25f), LinearToSrgb(0.125f)), kSrgbTolerance,
               "explicit exposure");
 }
 
@@ -190,6 +194,41 @@ TEST(SideBySideTest, DifferenceColours) {
   ASSERT_TRUE(RenderSideBySide(photo, fit, mask, {1}, &pic, &error)) << error;
   ExpectColor(Panel(pic, 2, 5, 5, 1), NonFiniteDifferenceColor(), 1e-6, "nan");
   ExpectColor(Panel(pic, 2, 3, 0, 1), DifferenceColor(1.0), 1e-6, "positive with a nan");
+}
+
+TEST(SideBySideTest, WidePanelsAreLabelledAtTheTop) {
+  // 40x20 pixels: panels 40 wide at upscale 1 (unlabelled), 120 wide at upscale 3 (labelled).
+  const int w = 40, h = 20, u = 3;
+  Image photo(w, h, 3);
+  for (int y = 0; y < h; ++y) {
+    for (int x = 0; x < w; ++x) {
+      for (int c = 0; c < 3; ++c) photo.at(x, y, c) = 0.1f + 0.01f * ((x + 2 * y + c) % 30);
+    }
+  }
+  std::vector<Rgb> fit = AsFit(photo);
+  for (Rgb& p : fit) p *= 1.1;
+  Image small, large;
+  std::string error;
+  ASSERT_TRUE(RenderSideBySide(photo, fit, Image(), {1}, &small, &error)) << error;
+  ASSERT_TRUE(RenderSideBySide(photo, fit, Image(), {u}, &large, &error)) << error;
+  const int panel = w * u;
+  ASSERT_EQ(large.width, 3 * panel + 2 * kSideBySideSeparator);
+  // Every pixel is its upscale-1 pixel (nearest neighbour), except where a label is drawn: in
+  // the top rows of each panel, at least 20 pixels of each ("photo", "fit", "difference").
+  const int label_rows = 36;
+  int labelled[3] = {0, 0, 0};
+  for (int y = 0; y < large.height; ++y) {
+    for (int x = 0; x < large.width; ++x) {
+      const int p = x / (panel + kSideBySideSeparator);
+      const int px = x - p * (panel + kSideBySideSeparator);
+      if (px >= panel) continue;  // separator
+      const Rgb expected = At(small, p * (w + kSideBySideSeparator) + px / u, y / u);
+      if ((At(large, x, y) - expected).abs().maxCoeff() == 0) continue;
+      ASSERT_LT(y, label_rows) << "panel " << p << " pixel " << px << "," << y;
+      ++labelled[p];
+    }
+  }
+  for (int p = 0; p < 3; ++p) EXPECT_GT(labelled[p], 20) << "panel " << p;
 }
 
 TEST(SideBySideTest, Errors) {
