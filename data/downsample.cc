@@ -20,7 +20,8 @@ Image BoxDownsample(const Image& image, int k) {
   const OIIO::ImageBuf kept = IBA::cut(src, OIIO::ROI(0, w * k, 0, h * k, 0, 1, 0, image.channels));
   // A box one output pixel wide covers exactly the K x K source pixels of that output pixel (the
   // source pixel centres lie strictly inside it), each with weight 1/K². OpenImageIO sums in
-  // float: within a few float ulps of the exact mean for the K of a fit (~5e-6 relative at K=5).
+  // float: off the exact mean by at most 1e-6 times the block's largest value (3e-7 measured
+  // for K = 2..8).
   OIIO::ImageBuf out(OIIO::ImageSpec(w, h, image.channels, OIIO::TypeDesc::FLOAT));
   IBA::resize(out, kept, "box", 1.0f);
   Image result(w, h, image.channels);

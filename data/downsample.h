@@ -22,7 +22,7 @@ namespace ivory {
 bool DownsampleScene(const Scene& in, int k, Scene* out, std::string* error);
 
 // Mean over KxK blocks, dropping the remainder rows and columns; every channel. K >= 1, and the
-// image must be at least KxK.
+// image must be at least KxK. A box-filtered OpenImageIO resize: the mean to float rounding.
 Image BoxDownsample(const Image& image, int k);
 
 // One-channel mask: 1 where every source pixel of the KxK block has a nonzero first channel.

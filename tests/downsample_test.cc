@@ -5,7 +5,9 @@
 #include <gtest/gtest.h>
 
 #include <Eigen/Geometry>
+#include <algorithm>
 #include <cmath>
+#include <cstdio>
 #include <string>
 
 #include "data/scene.h"
@@ -118,6 +120,44 @@ TEST(DownsampleTest, BoxFilterIsTheBlockMean) {
       EXPECT_FLOAT_EQ(low.at(x, y, 0), 0.f);
     }
   }
+}
+
+TEST(DownsampleTest, BoxFilterMatchesTheExactMeanForEveryFactorAndChannel) {
+  // Photos of 1 to 5 channels, every factor a fit uses, remainders on both axes: each output is
+  // the mean of its K x K block (in double) to float accumulation rounding, relative to the
+  // block's largest value (OpenImageIO sums in float).
+  double worst = 0;
+  for (int channels : {1, 3, 4, 5}) {
+    for (int k = 2; k <= 8; ++k) {
+      Image img(5 * k + k - 1, 3 * k + 1, channels);
+      for (size_t i = 0; i < img.pixels.size(); ++i) {
+        img.pixels[i] = 1000.f * std::abs(std::sin(0.37f * i + channels)) + 1e-3f * i;
+      }
+      const Image low = BoxDownsample(img, k);
+      ASSERT_EQ(low.width, 5);
+      ASSERT_EQ(low.height, 3);
+      ASSERT_EQ(low.channels, channels);
+      for (int y = 0; y < low.height; ++y) {
+        for (int x = 0; x < low.width; ++x) {
+          for (int c = 0; c < channels; ++c) {
+            double sum = 0, largest = 0;
+            for (int sy = y * k; sy < (y + 1) * k; ++sy) {
+              for (int sx = x * k; sx < (x + 1) * k; ++sx) {
+                sum += img.at(sx, sy, c);
+                largest = std::max(largest, std::abs(double(img.at(sx, sy, c))));
+              }
+            }
+            const double error = std::abs(low.at(x, y, c) - sum / (k * k)) / largest;
+            worst = std::max(worst, error);
+            ASSERT_LE(error, 1e-6) << "K " << k << " channel " << c << " at " << x << "," << y;
+          }
+        }
+      }
+    }
+  }
+  char worst_text[32];
+  std::snprintf(worst_text, sizeof(worst_text), "%.3g", worst);
+  RecordProperty("worst_relative_error", worst_text);
 }
 
 TEST(DownsampleTest, MaskIsConservative) {
