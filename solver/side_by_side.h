@@ -36,7 +36,10 @@ inline Rgb NonFiniteDifferenceColor() { return Rgb::Zero(); }
 // The picture itself: 3 W u + 2 separators wide, H u high, three channels of display values.
 // `photo` is linear with at least 3 channels (the first three are used), `fit` row-major at the
 // photo's resolution, `mask` empty (every pixel valid) or the photo's size (valid where the first
-// channel is nonzero). Returns false with *error on inconsistent sizes.
+// channel is nonzero). Panels of 96 pixels and wider are labelled "photo", "fit" and
+// "difference" in their top-left corner (DejaVu Sans); narrower ones are left as they are.
+// Assembled with OpenImageIO's ImageBufAlgo. Returns false with *error on inconsistent sizes
+// and when a label cannot be drawn (font missing).
 bool RenderSideBySide(const Image& photo, const std::vector<Rgb>& fit, const Image& mask,
                       const SideBySideOptions& options, Image* picture, std::string* error);
 
