@@ -1,9 +1,11 @@
 // ivory_solve: fits the appearance parameters of a capture to its photos.
 #include <gflags/gflags.h>
 #include <glog/logging.h>
+#include <sys/stat.h>
 
 #include <cmath>
 #include <cstdio>
+#include <ctime>
 #include <filesystem>
 #include <memory>
 #include <sstream>
@@ -19,13 +21,15 @@
 #include "solver/fit_report.h"
 #include "solver/fit_session.h"
 #include "solver/grid_search_init.h"
+#include "solver/html_report.h"
 #include "solver/parameter_covariance.h"
 #include "solver/photo_problem.h"
 #include "solver/scene_evaluator.h"
 #include "solver/side_by_side.h"
 
 DEFINE_string(scene, "", "Capture to fit (ivory.scene/1 with photos), e.g. capture/scene.json.");
-DEFINE_string(out, "", "Output folder: fit.json, convergence.csv/.png, compare/*.png.");
+DEFINE_string(out, "",
+              "Output folder: fit.json, convergence.csv/.png, compare/*.png, report.html.");
 DEFINE_string(optimizer, "gauss_newton",
               "gauss_newton (ours: stochastic gradients preconditioned by the photos' "
               "Gauss-Newton matrix, estimated once per stage), adam (ours, stochastic) or a "
@@ -110,12 +114,24 @@ DEFINE_bool(compare, true, "Write compare/CAMERA_LIGHT.png (photo | fit | differ
 DEFINE_int32(compare_upscale, 0, "Upscale of the comparison images (0: automatic).");
 DEFINE_int32(compare_spp, 64, "Samples per pixel of the comparison renders.");
 DEFINE_bool(progress, true, "Progress bar on stderr.");
+DEFINE_bool(report, true,
+            "Write OUT/report.html after a completed solve: the run, every photo's comparison "
+            "image (fitted or held out), the convergence plot and the parameter table.");
+DEFINE_bool(report_standard_errors, false,
+            "With --report: estimate the standard errors of the free parameters at the fitted "
+            "values from the fitted photos (as --standard_errors does; costs about two "
+            "--jacobian_spp Jacobian renders per fitted photo), put them in the report and "
+            "write OUT/standard_errors.json.");
 
 namespace ivory {
 namespace {
 
 constexpr int kExitBadInput = 2;
 constexpr int kExitInterrupted = 130;
+
+// For the report: argv as given (before gflags removes the flags) and when the process started.
+std::vector<std::string> g_command_line;
+std::time_t g_start_time = 0;
 
 int Fail(int code, const std::string& message) {
   std::fprintf(stderr, "ivory_solve: %s\n", message.c_str());
@@ -181,8 +197,8 @@ int DumpGradient(SceneEvaluator* evaluator, const Scene& scene) {
   return 0;
 }
 
-int StandardErrors(const Scene& working, const std::vector<int>& training,
-                   const FitGroups& groups) {
+// --standard_errors and --report_standard_errors: the estimate's settings from the flags.
+ParameterCovarianceOptions CovarianceOptions(const Scene& working) {
   ParameterCovarianceOptions options;
   options.photo_spp = FLAGS_photo_spp > 0 ? FLAGS_photo_spp : working.render.spp;
   options.downsample = FLAGS_downsample;
@@ -190,36 +206,101 @@ int StandardErrors(const Scene& working, const std::vector<int>& training,
   options.max_depth = FLAGS_max_depth;
   options.threads = FLAGS_threads;
   options.seed = FLAGS_seed;
+  return options;
+}
+
+// The standard-errors file: one entry per free parameter, and how the estimate was made.
+nlohmann::json StandardErrorsJson(const ParameterCovariance& cov,
+                                  const ParameterCovarianceOptions& options, size_t photos) {
+  nlohmann::json out = nlohmann::json::array();
+  for (size_t i = 0; i < cov.parameters.size(); ++i) {
+    out.push_back({{"parameter", cov.names[i]},
+                   {"value", cov.values[i]},
+                   {"standard_error", cov.standard_error[i]},
+                   {"relative_error", cov.relative_error[i]},
+                   {"most_correlated", cov.names[cov.most_correlated[i]]},
+                   {"correlation", cov.correlation[i]},
+                   {"identified", bool(cov.identified[i])},
+                   {"information_z", cov.information_z[i]}});
+  }
+  return {{"photos", photos},
+          {"photo_spp", options.photo_spp},
+          {"downsample", options.downsample},
+          {"jacobian_spp", options.jacobian_spp},
+          {"seconds", cov.seconds},
+          {"parameters", out}};
+}
+
+int StandardErrors(const Scene& working, const std::vector<int>& training,
+                   const FitGroups& groups) {
+  const ParameterCovarianceOptions options = CovarianceOptions(working);
   const std::vector<bool> free = PhotoProblem::FreeMask(LayoutOf(working), groups);
   ParameterCovariance cov;
   std::string error;
   if (!EstimateParameterCovariance(working, training, free, options, &cov, &error)) {
     return Fail(1, error);
   }
-  nlohmann::json out = nlohmann::json::array();
   std::printf("%-36s %12s %12s %9s  strongest correlation\n", "parameter", "value", "std. error",
               "relative");
   for (size_t i = 0; i < cov.parameters.size(); ++i) {
-    const std::string& partner = cov.names[cov.most_correlated[i]];
-    out.push_back({{"parameter", cov.names[i]},
-                   {"value", cov.values[i]},
-                   {"standard_error", cov.standard_error[i]},
-                   {"relative_error", cov.relative_error[i]},
-                   {"most_correlated", partner},
-                   {"correlation", cov.correlation[i]},
-                   {"identified", bool(cov.identified[i])},
-                   {"information_z", cov.information_z[i]}});
     std::printf("%-36s %12.5g %12.4g %9.4f  %+.2f %s (information z %.1f)\n", cov.names[i].c_str(),
                 cov.values[i], cov.standard_error[i], cov.relative_error[i], cov.correlation[i],
-                partner.c_str(), cov.information_z[i]);
+                cov.names[cov.most_correlated[i]].c_str(), cov.information_z[i]);
   }
-  nlohmann::json doc = {{"photos", training.size()},        {"photo_spp", options.photo_spp},
-                        {"downsample", options.downsample}, {"jacobian_spp", options.jacobian_spp},
-                        {"seconds", cov.seconds},           {"parameters", out}};
+  const nlohmann::json doc = StandardErrorsJson(cov, options, training.size());
   if (!WriteFileAtomic(FLAGS_standard_errors, doc.dump(2) + "\n", &error)) return Fail(1, error);
   std::printf("standard errors of %zu parameters from %zu photos (%.1f s) written to %s\n",
               cov.parameters.size(), training.size(), cov.seconds, FLAGS_standard_errors.c_str());
   return 0;
+}
+
+// "2026-12-16 20:30:05 UTC", the process's start.
+std::string FormatStartTime() {
+  std::tm utc{};
+  gmtime_r(&g_start_time, &utc);
+  char buf[40];
+  std::strftime(buf, sizeof(buf), "%Y-%m-%d %H:%M:%S UTC", &utc);
+  return buf;
+}
+
+// "convergence.svg" when OUT holds one written since this process started (a plot writer that
+// makes it beside the PNG), "" otherwise: an SVG left by an earlier run would show stale data.
+std::string ConvergenceSvgOfThisRun() {
+  const std::string path = FLAGS_out + "/convergence.svg";
+  struct stat st;
+  if (stat(path.c_str(), &st) != 0 || st.st_mtime < g_start_time) return "";
+  return "convergence.svg";
+}
+
+// --report_standard_errors: the standard errors at the fitted values of `fitted` (the working
+// scene at the final parameters) into inputs->standard_error, and OUT/standard_errors.json. An
+// estimate that fails does not fail the solve: the report's note says why there are none. False
+// only when the file cannot be written.
+bool ReportStandardErrors(const Scene& fitted, const std::vector<int>& training,
+                          const std::vector<bool>& free, HtmlReportInputs* inputs,
+                          std::string* error) {
+  const ParameterCovarianceOptions options = CovarianceOptions(fitted);
+  ParameterCovariance cov;
+  std::string why;
+  if (!EstimateParameterCovariance(fitted, training, free, options, &cov, &why)) {
+    LOG(WARNING) << "--report_standard_errors: " << why;
+    inputs->standard_error_note = "the estimate failed: " + why;
+    return true;
+  }
+  inputs->standard_error.assign(inputs->layout->size(), std::nan(""));
+  for (size_t k = 0; k < cov.parameters.size(); ++k) {
+    inputs->standard_error[cov.parameters[k]] = cov.standard_error[k];
+  }
+  char note[320];
+  std::snprintf(note, sizeof(note),
+                "at the fitted values, from the Monte Carlo noise of the %zu fitted photos "
+                "(photo spp %d, two Jacobian renders of %d spp per photo, %.1f s; "
+                "solver/parameter_covariance.h). Identification and correlations: "
+                "standard_errors.json.",
+                training.size(), options.photo_spp, options.jacobian_spp, cov.seconds);
+  inputs->standard_error_note = note;
+  const nlohmann::json doc = StandardErrorsJson(cov, options, training.size());
+  return WriteFileAtomic(FLAGS_out + "/standard_errors.json", doc.dump(2) + "\n", error);
 }
 
 int Main() {
@@ -231,6 +312,9 @@ int Main() {
   const bool standard_errors = !FLAGS_standard_errors.empty();
   if (standard_errors && (FLAGS_iterations != 0 || dump)) {
     return Fail(kExitBadInput, "--standard_errors needs --iterations=0 and no --dump_gradient");
+  }
+  if (FLAGS_report_standard_errors && (!FLAGS_report || dump || standard_errors)) {
+    return Fail(kExitBadInput, "--report_standard_errors needs --report and a solve");
   }
   if (!dump && !standard_errors && FLAGS_out.empty())
     return Fail(kExitBadInput, "--out is required (see --help)");
@@ -385,20 +469,34 @@ int Main() {
   if (!WriteConvergencePlot(FLAGS_out + "/convergence.png", {series}, &error)) {
     return Fail(1, error);
   }
+  HtmlReportInputs report;
+  const int compare_spp = std::max(FLAGS_compare_spp, spp);
+  for (int i = 0; i < evaluator.num_photos(); ++i) {
+    const Photo& p = evaluator.scene().images[i];
+    ReportPhoto photo;
+    photo.camera = p.camera;
+    photo.light = p.light;
+    photo.held_out = held[i];
+    report.photos.push_back(photo);
+  }
   if (FLAGS_compare) {
     if (!MakeDirectories(FLAGS_out + "/compare", &error)) return Fail(1, error);
     // The comparison renders use more samples than the fit, so that what differs is the fit.
-    evaluator.set_spp(std::max(FLAGS_compare_spp, spp));
+    evaluator.set_spp(compare_spp);
     const int width = working.cameras[0].width;
     const int upscale =
         FLAGS_compare_upscale > 0 ? FLAGS_compare_upscale : std::max(1, 256 / std::max(1, width));
     for (int i = 0; i < evaluator.num_photos(); ++i) {
       const Photo& p = evaluator.scene().images[i];
       const PhotoEvaluation e = evaluator.EvaluatePhoto(i, false, true);
-      const std::string path = FLAGS_out + "/compare/" + p.camera + "_" + p.light + ".png";
-      if (!WriteSideBySide(path, p.image, e.rendered, p.mask, upscale, &error)) {
+      const std::string name = "compare/" + p.camera + "_" + p.light + ".png";
+      if (!WriteSideBySide(FLAGS_out + "/" + name, p.image, e.rendered, p.mask, upscale, &error)) {
         return Fail(1, error);
       }
+      report.photos[i].image = name;
+      // ρ_i is normalised by the training photos' count; per photo, by its own.
+      report.photos[i].loss =
+          e.loss * evaluator.normaliser() / std::max(1.0, evaluator.CountValid({i}));
     }
   }
   const ParameterLayout& layout = evaluator.layout();
@@ -413,8 +511,9 @@ int Main() {
       truth = PackParameters(truth_scene, layout);
     }
   }
+  const std::vector<bool> free = session.FreeMaskOfAllStages();
   std::printf("%s", FormatFitReport(layout, session.initial_physical(), session.final_physical(),
-                                    truth.empty() ? nullptr : &truth, session.FreeMaskOfAllStages())
+                                    truth.empty() ? nullptr : &truth, free)
                         .c_str());
   const ConvergenceRow& first = session.rows().front();
   const ConvergenceRow& last = session.rows().back();
@@ -422,11 +521,39 @@ int Main() {
   if (std::isfinite(last.holdout_loss)) {
     std::printf("; held-out loss %.4e -> %.4e", first.holdout_loss, last.holdout_loss);
   }
-  std::printf(
-      "; %d iterations in %.1f s\nsafeguards: %s\nwrote %s/fit.json, convergence.csv, "
-      "convergence.png%s\n",
-      last.iteration, last.seconds, session.safeguards().ToString().c_str(), FLAGS_out.c_str(),
-      FLAGS_compare ? ", compare/*.png" : "");
+  std::printf("; %d iterations in %.1f s\nsafeguards: %s\n", last.iteration, last.seconds,
+              session.safeguards().ToString().c_str());
+  std::string also;
+  if (FLAGS_report) {
+    report.command_line = g_command_line;
+    report.start_time = FormatStartTime();
+    report.scene_path = FLAGS_scene;
+    report.optimizer = OptimizerName(optimizer);
+    report.safeguards = session.safeguards().ToString();
+    SetTimingsFromRows(session.rows(), &report);
+    report.convergence_png = "convergence.png";
+    report.convergence_svg = ConvergenceSvgOfThisRun();
+    report.compare_spp = FLAGS_compare ? compare_spp : 0;
+    report.layout = &layout;
+    report.initial = session.initial_physical();
+    report.final_values = session.final_physical();
+    report.truth = truth;
+    report.free = free;
+    if (FLAGS_report_standard_errors) {
+      if (!ReportStandardErrors(evaluator.scene(), training, free, &report, &error)) {
+        return Fail(1, error);
+      }
+      if (!report.standard_error.empty()) also += ", standard_errors.json";
+    } else {
+      report.standard_error_note =
+          "not computed: --report_standard_errors is off (the estimate costs about two "
+          "--jacobian_spp Jacobian renders per fitted photo).";
+    }
+    if (!WriteHtmlReport(FLAGS_out + "/report.html", report, &error)) return Fail(1, error);
+    also += ", report.html";
+  }
+  std::printf("wrote %s/fit.json, convergence.csv, convergence.png%s%s\n", FLAGS_out.c_str(),
+              FLAGS_compare ? ", compare/*.png" : "", also.c_str());
   return 0;
 }
 
@@ -441,7 +568,11 @@ int main(int argc, char** argv) {
       "              [--holdout=camera:right,light:L05] [--resume]\n"
       "  ivory_solve --scene=capture/scene.json --iterations=0 --dump_gradient=grad.json\n"
       "Writes OUT/fit.json (the scene with the fitted parameters), OUT/convergence.csv and .png,\n"
-      "OUT/compare/*.png, and a table of initial / final (/ true) parameters on stdout.");
+      "OUT/compare/*.png, OUT/report.html (the run, photos, plot and parameters in one page; "
+      "--report)\n"
+      "and a table of initial / final (/ true) parameters on stdout.");
+  ivory::g_start_time = std::time(nullptr);
+  ivory::g_command_line.assign(argv, argv + argc);
   gflags::ParseCommandLineFlags(&argc, &argv, true);
   FLAGS_logtostderr = true;
   google::InitGoogleLogging(argv[0]);
