@@ -99,7 +99,7 @@ std::string RunSection(const HtmlReportInputs& in) {
   out += RunRow("iterations", "iterations", std::to_string(in.iterations));
   out += RunRow(
       "seconds", "time",
-      Format("%.1f", in.seconds) + " s in all, " + per_iteration + " s per iteration (mean)");
+      Format("%.3g", in.seconds) + " s in all, " + per_iteration + " s per iteration (mean)");
   out += RunRow("train-loss", "training loss",
                 Loss(in.train_loss_first) + kArrow + Loss(in.train_loss_last));
   if (held > 0) {

@@ -200,7 +200,7 @@ TEST(HtmlReportTest, TimingsAndLossesFromTheRows) {
   EXPECT_EQ(f.in.train_loss_first, 0.8);
   EXPECT_EQ(f.in.holdout_loss_last, 0.7);
   const std::string html = BuildHtmlReport(f.in);
-  EXPECT_NE(html.find("<td id=\"seconds\">4.0 s in all, 0.5 s per iteration (mean)</td>"),
+  EXPECT_NE(html.find("<td id=\"seconds\">4 s in all, 0.5 s per iteration (mean)</td>"),
             std::string::npos)
       << html;
   EXPECT_NE(html.find("<td id=\"train-loss\">8.0000e-01 \xe2\x86\x92 4.0000e-01</td>"),

@@ -8,3 +8,10 @@ foreach(_t ${_tests})
   target_compile_definitions(${_tn} PRIVATE IVORY_BINARY_DIR="${PROJECT_BINARY_DIR}")
   gtest_discover_tests(${_tn} DISCOVERY_TIMEOUT 60 PROPERTIES TIMEOUT 600)
 endforeach()
+
+# ivory_solve's report.html in headless Chromium (scripts/install-deps.sh installs it): every
+# image decodes, one row per free parameter, a screenshot beside this folder's binaries.
+add_test(NAME solve_report_renders_in_a_browser
+         COMMAND ${CMAKE_CURRENT_SOURCE_DIR}/report_browser_test.sh ${PROJECT_BINARY_DIR}
+                 ${CMAKE_CURRENT_BINARY_DIR}/report_screenshot.png)
+set_tests_properties(solve_report_renders_in_a_browser PROPERTIES SKIP_RETURN_CODE 77 TIMEOUT 120)

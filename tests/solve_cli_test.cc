@@ -25,15 +25,15 @@ const std::string kBin = IVORY_BINARY_DIR;
 const std::string kSolve = kBin + "/solver/ivory_solve";
 const std::string kSynth = kBin + "/data/ivory_synth";
 
-
 // A tiny capture: one camera, three lights, 24x18 pixels, coarse meshes.
 class SolveCliTest : public ::testing::Test {
  protected:
   static void SetUpTestSuite() {
     dir_ = new TempDir("solve-cli");
-    const CommandResult r = RunCommand(kSynth + " --out=" + dir_->path() +
-                                "/capture --cameras=1 --lights=3 --width=24 --height=18 --spp=4 "
-                                "--tooth_rings=16 --tooth_segments=16 --max_depth=8");
+    const CommandResult r =
+        RunCommand(kSynth + " --out=" + dir_->path() +
+                   "/capture --cameras=1 --lights=3 --width=24 --height=18 --spp=4 "
+                   "--tooth_rings=16 --tooth_segments=16 --max_depth=8");
     ASSERT_EQ(r.status, 0) << r.output;
   }
   static void TearDownTestSuite() { delete dir_; }
@@ -62,6 +62,7 @@ TEST_F(SolveCliTest, BadInputExitsTwoWithAMessage) {
       {Common() + out + " --gn_hold_below_z=-1", "--gn_hold_below_z"},
       {Common() + out + " --jacobian_spp=0", "--jacobian_spp >= 1"},
       {Common() + " --dump_gradient=" + dir_->path() + "/g.json", "--iterations=0"},
+      {Common() + out + " --report=false --report_standard_errors", "--report_standard_errors"},
   };
   for (const Case& c : cases) {
     const CommandResult r = RunCommand(kSolve + c.args);
@@ -101,6 +102,54 @@ TEST_F(SolveCliTest, DumpGradientWritesLossAndNestedGradient) {
   EXPECT_GT(norm, 0);
   EXPECT_EQ(tooth.at("enamel").at("phase").at("g1").size(), 3u);
   EXPECT_EQ(tooth.at("dentin_weights").size(), 3u);
+}
+
+int Count(const std::string& text, const std::string& needle) {
+  int n = 0;
+  for (size_t at = text.find(needle); at != std::string::npos; at = text.find(needle, at + 1)) ++n;
+  return n;
+}
+
+// report.html after a solve: one row per free scalar of the stdout table, each photo marked
+// fitted or held out, the standard errors filled in with --report_standard_errors (and written
+// to standard_errors.json); none with --report=false. (tests/report_browser_test.sh opens the
+// page in a browser.)
+TEST_F(SolveCliTest, ReportHasEveryPhotoAndFreeParameter) {
+  ivory::Scene scene;
+  std::string error;
+  SceneLoadOptions options;
+  options.load_photos = false;
+  ASSERT_TRUE(LoadScene(Scene(), options, &scene, &error)) << error;
+  const std::string held = scene.images.back().light;
+  const std::string out = dir_->path() + "/report";
+  const std::string args = Common() +
+                           " --optimizer=adam --iterations=2 --fit=enamel --holdout=light:" + held +
+                           " --out=" + out;
+  CommandResult r = RunCommand(kSolve + args + " --report_standard_errors --jacobian_spp=2");
+  ASSERT_EQ(r.status, 0) << r.output;
+  const size_t table = r.output.find("fit report: ");
+  ASSERT_NE(table, std::string::npos) << r.output;
+  int free = 0;
+  ASSERT_EQ(std::sscanf(r.output.c_str() + table, "fit report: %d", &free), 1) << r.output;
+  EXPECT_NE(r.output.find(", standard_errors.json, report.html\n"), std::string::npos) << r.output;
+  std::string html;
+  ASSERT_TRUE(ReadFile(out + "/report.html", &html, &error)) << error;
+  EXPECT_EQ(Count(html, "<tr class=\"param\""), free);
+  EXPECT_EQ(Count(html, "data-role=\"held-out\""), 1);
+  EXPECT_EQ(Count(html, "data-role=\"fitted\""), static_cast<int>(scene.images.size()) - 1);
+  EXPECT_EQ(Count(html, "<td class=\"number se\">"), free);
+  EXPECT_EQ(Count(html, "<td class=\"number se\">\xe2\x80\x94</td>"), 0)
+      << "a free scalar without a standard error:\n"
+      << html;
+  std::ifstream in(out + "/standard_errors.json");
+  EXPECT_EQ(nlohmann::json::parse(in).at("parameters").size(), static_cast<size_t>(free));
+
+  const std::string quiet = dir_->path() + "/no_report";
+  r = RunCommand(kSolve + Common() +
+                 " --optimizer=adam --iterations=1 --report=false --out=" + quiet);
+  ASSERT_EQ(r.status, 0) << r.output;
+  EXPECT_FALSE(std::filesystem::exists(quiet + "/report.html"));
+  EXPECT_EQ(r.output.find("report.html"), std::string::npos) << r.output;
 }
 
 std::vector<double> StateU(const std::string& dir) {
@@ -164,8 +213,8 @@ TEST_F(SolveCliTest, GaussNewtonResumeContinuesBitForBit) {
 // holds every scalar at the scene's value.
 TEST_F(SolveCliTest, GaussNewtonHoldsTheScalarsBelowTheInformationThreshold) {
   const std::string args = Common() + " --optimizer=gauss_newton --hessian_spp=2 --iterations=2";
-  CommandResult r = RunCommand(kSolve + args + " --fit=enamel,dentin,shape,surface --out=" + dir_->path() +
-                        "/gn_hold_none");
+  CommandResult r = RunCommand(
+      kSolve + args + " --fit=enamel,dentin,shape,surface --out=" + dir_->path() + "/gn_hold_none");
   ASSERT_EQ(r.status, 0) << r.output;
   const size_t z = r.output.find("information z per scalar:");
   ASSERT_NE(z, std::string::npos) << r.output;
