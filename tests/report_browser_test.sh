@@ -5,7 +5,7 @@
 # into <body data-images-decoded="K/N">), there must be one image per photo plus the
 # convergence plot, one parameter row per free scalar of the solve's stdout table, and the held
 # out photo marked so. As a control, the same page with one comparison PNG corrupted must show
-# that image as not decoded. Last, a screenshot lands at $2 (a PNG of the window's size).
+# that image as not decoded. And a screenshot of the page lands at $2 (a PNG of the window's size).
 # Usage: report_browser_test.sh BUILD_DIR SCREENSHOT.png. Exit 77 (skipped) without Chromium.
 set -euo pipefail
 build="$1"
@@ -42,7 +42,10 @@ photos="$(ls "$work/fit/compare"/*.png | wc -l)"
 [ "$photos" -eq 3 ] || fail "expected 3 comparison images, found $photos"
 images=$((photos + 1))
 
-chrome --dump-dom "file://$work/fit/report.html" > "$work/dom.html"
+# One load gives the DOM after the scripts ran and the screenshot.
+rm -f "$screenshot"
+chrome --dump-dom --screenshot="$screenshot" --window-size=1200,1600 \
+  "file://$work/fit/report.html" > "$work/dom.html"
 decoded="$(grep -o 'data-images-decoded="[0-9]*/[0-9]*"' "$work/dom.html" || true)"
 [ "$decoded" = "data-images-decoded=\"$images/$images\"" ] ||
   fail "expected all $images images decoded, the page says '${decoded:-nothing}'"
@@ -63,8 +66,6 @@ grep -q "data-images-decoded=\"$((images - 1))/$images\"" "$work/broken.html" ||
   fail "a corrupt PNG was not detected: $(grep -o 'data-images-decoded="[^"]*"' "$work/broken.html")"
 grep -q 'class="broken"' "$work/broken.html" || fail "no note on the image that did not load"
 
-rm -f "$screenshot"
-chrome --screenshot="$screenshot" --window-size=1200,1600 "file://$work/fit/report.html" > /dev/null
 [ -f "$screenshot" ] || fail "no screenshot at $screenshot"
 signature="$(head -c 8 "$screenshot" | od -An -tx1 | tr -d ' \n')"
 [ "$signature" = "89504e470d0a1a0a" ] || fail "$screenshot is not a PNG"
