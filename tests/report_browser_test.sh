@@ -29,8 +29,7 @@ chrome() {
   --spp=4 --tooth_rings=16 --tooth_segments=16 --max_depth=8 > "$work/synth.log" 2>&1 ||
   { cat "$work/synth.log" >&2; fail "ivory_synth"; }
 # Hold out the last photo (photos/CAMERA_LIGHT.exr; synthetic names have no '_').
-held="$(ls "$work/capture/photos" | grep -v '_mask' | grep '\.exr$' | sort | tail -1)"
-held="${held%.exr}"
+held="$(basename "$(ls "$work/capture/photos"/*.exr | sort | tail -1)" .exr)"
 "$build/solver/ivory_solve" --scene="$work/capture/scene.json" --out="$work/fit" \
   --optimizer=adam --iterations=2 --spp=1 --max_depth=4 --compare_spp=4 --progress=false \
   --holdout="${held%%_*}:${held#*_}" > "$work/solve.log" 2>&1 ||
