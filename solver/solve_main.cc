@@ -466,7 +466,8 @@ int Main() {
     series.train_loss.push_back(r.train_loss);
     series.holdout_loss.push_back(r.holdout_loss);
   }
-  if (!WriteConvergencePlot(FLAGS_out + "/convergence.png", {series}, &error)) {
+  if (!WriteConvergencePlot(FLAGS_out + "/convergence.png", {series}, &error) ||
+      !WriteConvergencePlotSvg(FLAGS_out + "/convergence.svg", {series}, &error)) {
     return Fail(1, error);
   }
   HtmlReportInputs report;
@@ -552,7 +553,7 @@ int Main() {
     if (!WriteHtmlReport(FLAGS_out + "/report.html", report, &error)) return Fail(1, error);
     also += ", report.html";
   }
-  std::printf("wrote %s/fit.json, convergence.csv, convergence.png%s%s\n", FLAGS_out.c_str(),
+  std::printf("wrote %s/fit.json, convergence.csv, convergence.png/.svg%s%s\n", FLAGS_out.c_str(),
               FLAGS_compare ? ", compare/*.png" : "", also.c_str());
   return 0;
 }
