@@ -140,14 +140,19 @@ std::string FormatFitReport(const ParameterLayout& layout, const std::vector<dou
   }
   if (truth == nullptr) return out;
 
+  // The start's median error beside the final one: whether the fit moved towards the truth.
   const auto groups = ErrorsByGroup(layout, final_values, *truth, free);
+  const auto initial_groups = ErrorsByGroup(layout, initial, *truth, free);
   size_t group_width = std::string("group").size();
   for (const auto& g : groups) group_width = std::max(group_width, g.first.size());
   group_width += 2;
   out += "\nper group (error as above)\n" + PadRight("group", group_width) + PadLeft("count", 8) +
-         PadLeft("median error", kNumberWidth) + PadLeft("max error", kNumberWidth) + "\n";
-  for (const auto& g : groups) {
+         PadLeft("initial median", kNumberWidth + 2) + PadLeft("median error", kNumberWidth) +
+         PadLeft("max error", kNumberWidth) + "\n";
+  for (size_t k = 0; k < groups.size(); ++k) {
+    const auto& g = groups[k];
     out += PadRight(g.first, group_width) + PadLeft(std::to_string(g.second.size()), 8) +
+           PadLeft(Number(Median(initial_groups[k].second)), kNumberWidth + 2) +
            PadLeft(Number(Median(g.second)), kNumberWidth) +
            PadLeft(Number(Max(g.second)), kNumberWidth) + "\n";
   }

@@ -133,13 +133,15 @@ TEST(FitReportTest, TableWithTruth) {
   EXPECT_EQ(report.find("enamel.phase"), std::string::npos) << report;
   EXPECT_EQ(report.find("dentin.sigma_t"), std::string::npos) << report;
 
-  // Group summary: count, median, max.
+  // Group summary: count, median at the start, median, max. Initial = truth / 2 + 0.25:
+  // sigma_t errors {0.375, 0.4375, 0.46875}, weights |.| {0.25, 0.25, 0.5}, diffuse albedo
+  // {0.75, 0.125, 0.1875}.
   EXPECT_EQ(Row(report, "enamel.sigma_t"),
-            (std::vector<std::string>{"enamel.sigma_t", "3", "0.1", "0.25"}));
+            (std::vector<std::string>{"enamel.sigma_t", "3", "0.4375", "0.1", "0.25"}));
   EXPECT_EQ(Row(report, "dentin_weights"),
-            (std::vector<std::string>{"dentin_weights", "3", "0.3", "0.5"}));
+            (std::vector<std::string>{"dentin_weights", "3", "0.25", "0.3", "0.5"}));
   EXPECT_EQ(Row(report, "diffuse.albedo"),
-            (std::vector<std::string>{"diffuse.albedo", "3", "0.25", "0.5"}));
+            (std::vector<std::string>{"diffuse.albedo", "3", "0.1875", "0.25", "0.5"}));
 
   // Fixed width: every row of the parameter table has the header's length.
   std::istringstream lines(report);
