@@ -5,7 +5,9 @@
 #include <algorithm>
 #include <cmath>
 #include <limits>
+#include <utility>
 
+#include "render/shading_normals.h"
 #include "render/triangle_geometry.h"
 
 namespace ivory {
@@ -141,6 +143,11 @@ int EmbreeScene::AddMesh(const TriangleMesh& mesh, GeometryInfo info) {
   if (info.kind == SurfaceKind::kDentin) {
     rtcSetGeometryBuildQuality(g.handle, RTC_BUILD_QUALITY_REFIT);
   }
+  // The thin dielectric layers reflect the beauty pass's highlights: smooth them. (The dentin
+  // is index-matched, so nothing there is shaded; diffuse proxies keep their facets.)
+  if (info.kind == SurfaceKind::kEnamel || info.kind == SurfaceKind::kGums) {
+    g.vertex_normals = AngleWeightedVertexNormals(mesh.positions, mesh.triangles);
+  }
   rtcCommitGeometry(g.handle);
   const unsigned id = rtcAttachGeometry(scene_, g.handle);
   CHECK_EQ(id, geometries_.size()) << "Embree geometry IDs must be consecutive";
@@ -232,6 +239,21 @@ bool EmbreeScene::Intersect(const Eigen::Vector3d& origin, const Eigen::Vector3d
     hit->uv.setZero();
   }
   return true;
+}
+
+Eigen::Vector3d EmbreeScene::ShadingNormal(const SurfaceHit& hit) const {
+  const Geometry& g = geometries_[hit.geometry];
+  if (g.vertex_normals.empty()) return hit.normal;
+  return InterpolateVertexNormal(g.vertex_normals, g.mesh->triangles[hit.triangle], hit.b,
+                                 hit.normal);
+}
+
+void EmbreeScene::SetVertexNormals(int geometry, std::vector<Eigen::Vector3d> normals) {
+  Geometry& g = geometries_[geometry];
+  CHECK(normals.empty() || normals.size() == g.positions.size())
+      << "geometry " << geometry << ": " << normals.size() << " vertex normals for "
+      << g.positions.size() << " vertices";
+  g.vertex_normals = std::move(normals);
 }
 
 bool EmbreeScene::ClosestDentinPoint(int tooth, const Eigen::Vector3d& p, double radius,

@@ -1,6 +1,7 @@
 // The Embree scene of a capture: every mesh as one triangle geometry, geometry IDs mapped to
 // (object, surface kind), hits refined in double precision, deformable dentin (blend shape
-// weights, refit), and closest-point queries against the dentin (ARCHITECTURE.md §3).
+// weights, refit), closest-point queries against the dentin (ARCHITECTURE.md §3), and the smooth
+// shading normals of the dielectric boundaries for the beauty pass.
 #ifndef IVORY_RENDER_EMBREE_SCENE_H_
 #define IVORY_RENDER_EMBREE_SCENE_H_
 
@@ -26,7 +27,7 @@ struct GeometryInfo {
 struct SurfaceHit {
   double t = 0;               // distance along the (unit) ray direction
   Eigen::Vector3d position;   // origin + t * direction
-  Eigen::Vector3d normal;     // unit geometric normal, outward for closed meshes
+  Eigen::Vector3d normal;     // unit geometric normal, outward for closed meshes (every pass)
   Eigen::Vector2d uv = Eigen::Vector2d::Zero();
   double b[3] = {0, 0, 0};    // barycentrics of the triangle's vertices
   int geometry = -1;
@@ -73,12 +74,26 @@ class EmbreeScene {
   const TriangleMesh& mesh(int geometry) const { return *geometries_[geometry].mesh; }
   const DentinBlendShape& blend_shape(int tooth) const { return blend_shapes_[tooth]; }
 
+  // The beauty pass's smooth normal at `hit` (unit, on the outward side like hit.normal): the
+  // hit triangle's vertex normals interpolated at its barycentrics. Enamel and gums have vertex
+  // normals (AngleWeightedVertexNormals at construction); the dentin (index-matched, deformed
+  // by the fit) and diffuse surfaces have none and get hit.normal. The image and gradient
+  // passes must not call this: their derivatives are those of the faceted surface.
+  Eigen::Vector3d ShadingNormal(const SurfaceHit& hit) const;
+  // Per-vertex shading normals of `geometry` (empty: none).
+  const std::vector<Eigen::Vector3d>& vertex_normals(int geometry) const {
+    return geometries_[geometry].vertex_normals;
+  }
+  // Replaces them (unit, one per vertex, or empty for none): for tests that perturb them.
+  void SetVertexNormals(int geometry, std::vector<Eigen::Vector3d> normals);
+
  private:
   struct Geometry {
     GeometryInfo info;
     const TriangleMesh* mesh;               // topology and UVs
     std::vector<Eigen::Vector3d> positions;  // current (deformed) positions, double
     std::vector<float> float_positions;      // Embree's copy (+ padding)
+    std::vector<Eigen::Vector3d> vertex_normals;  // beauty-pass shading normals, or empty
     RTCGeometry handle = nullptr;
   };
   int AddMesh(const TriangleMesh& mesh, GeometryInfo info);

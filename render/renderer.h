@@ -20,6 +20,9 @@ struct RenderOptions {
   int threads = 0;        // 0: every core
   bool beauty = false;    // GGX rough-dielectric highlights in place of the delta reflection
   double beauty_roughness = 0.12;  // GGX alpha of the beauty lobe
+  // Beauty: the enamel's and gums' smooth shading normals (interpolated vertex normals) for the
+  // highlight and the Fresnel terms; false: the facets' geometric normals, as the other passes.
+  bool beauty_smooth_normals = true;
   int roulette_depth = 5;  // Russian roulette from this many scattering vertices on
   // Fixed-proposal sampling (ARCHITECTURE.md §7, for derivative tests): free flights from one
   // constant proposal extinction in every medium, isotropic directions, boundary branches with

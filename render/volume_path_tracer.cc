@@ -99,6 +99,16 @@ const Surface& VolumePathTracer::BoundarySurface(int geometry) const {
   return scene_.teeth[info.object].surface;
 }
 
+Eigen::Vector3d VolumePathTracer::BeautyNormal(const SurfaceHit& hit,
+                                               const Eigen::Vector3d& facing,
+                                               const Eigen::Vector3d& wo, bool smooth) const {
+  if (!smooth) return facing;
+  const Eigen::Vector3d shading = embree_.ShadingNormal(hit);
+  // Outward vertex normals turn the way the geometric normal turns.
+  const Eigen::Vector3d n = facing.dot(hit.normal) > 0 ? shading : Eigen::Vector3d(-shading);
+  return n.dot(wo) > 0 ? n : facing;
+}
+
 bool VolumePathTracer::NextHit(const Eigen::Vector3d& origin, const Eigen::Vector3d& dir,
                                double t_max, int last_geometry, int last_triangle,
                                SurfaceHit* hit, uint64_t* rays) const {
@@ -399,7 +409,8 @@ void VolumePathTracer::ScorePhase(const ScatteringVertex& v, const Eigen::Vector
 Rgb VolumePathTracer::ShadowTransmittance(const Eigen::Vector3d& p, const Eigen::Vector3d& dir,
                                           double distance, MediumState state, uint64_t* rays,
                                           int start_geometry, int start_triangle,
-                                          PathScore* score, const ParameterLayout* layout) const {
+                                          PathScore* score, const ParameterLayout* layout,
+                                          bool smooth_normals) const {
   Rgb transmittance = Rgb::Ones();
   Eigen::Vector3d origin = p;
   double remaining = distance;
@@ -427,7 +438,12 @@ Rgb VolumePathTracer::ShadowTransmittance(const Eigen::Vector3d& p, const Eigen:
         }
       } else {
         const Surface& surface = BoundarySurface(hit.geometry);
-        const double fresnel = FresnelDielectric(std::abs(cos_dn), surface.eta);
+        double cos_f = std::abs(cos_dn);
+        if (smooth_normals) {
+          const Eigen::Vector3d facing = cos_dn < 0 ? hit.normal : Eigen::Vector3d(-hit.normal);
+          cos_f = BeautyNormal(hit, facing, -dir, true).dot(-dir);
+        }
+        const double fresnel = FresnelDielectric(cos_f, surface.eta);
         const Rgb a = SurfaceAbsorption(surface, hit.uv);
         transmittance *= (1 - fresnel) * a;
         if (score) ScoreBoundary(hit.geometry, hit, a, *layout, score);
@@ -480,6 +496,8 @@ Rgb VolumePathTracer::TraceFrom(const Eigen::Vector3d& start_origin,
   int interface_terms = 0;  // forks of the sampler for the dentin interface term
   int volume_vertices = 0;  // for the albedo-power tally
   const bool fixed = options.fixed_proposal;
+  // The beauty pass's shading normals at the dielectric boundaries (BeautyNormal).
+  const bool smooth_normals = options.beauty && options.beauty_smooth_normals;
   // Scores of the path so far (S_k) and of the current light connection (s_k^NEE).
   PathScore path_score, nee_score;
   PathScore* path = sink ? &path_score : nullptr;
@@ -555,7 +573,8 @@ Rgb VolumePathTracer::TraceFrom(const Eigen::Vector3d& start_origin,
           ScorePhase(v, dl_dc, mu_l, *layout, nee);
         }
         const Rgb fp = EvalTwoLobe(v.phase, mu_l);
-        const Rgb tl = ShadowTransmittance(v.position, wl, r, state, rays, -1, -1, nee, layout);
+        const Rgb tl = ShadowTransmittance(v.position, wl, r, state, rays, -1, -1, nee, layout,
+                                           smooth_normals);
         contribute(mis_weight() * fp * tl * light.intensity / (r * r));
 
         if (++depth >= options.max_depth) break;
@@ -611,7 +630,7 @@ Rgb VolumePathTracer::TraceFrom(const Eigen::Vector3d& start_origin,
           nee->AddRgb(albedo_offset, inv_albedo);
         }
         const Rgb tl = ShadowTransmittance(hit.position, wl, r, state, rays, hit.geometry,
-                                           hit.triangle, nee, layout);
+                                           hit.triangle, nee, layout, smooth_normals);
         contribute(mis_weight() * albedo / kPi * cos_l * tl * light.intensity / (r * r));
       }
       if (++depth >= options.max_depth) break;
@@ -658,23 +677,29 @@ Rgb VolumePathTracer::TraceFrom(const Eigen::Vector3d& start_origin,
 
     // ---- Thin dielectric boundary: reflect with probability F, else go straight on.
     const Surface& surface = BoundarySurface(hit.geometry);
-    const double fresnel = FresnelDielectric(std::abs(cos_dn), surface.eta);
     if (options.beauty) {
-      // GGX reflection in place of the mirror: light connection, then a sampled microfacet.
-      const Eigen::Vector3d n = cos_dn < 0 ? hit.normal : Eigen::Vector3d(-hit.normal);
+      // GGX reflection in place of the mirror: light connection, then a sampled microfacet,
+      // both about the smooth shading normal n; F, and with it the choice between reflection
+      // and transmission, too. The geometric normal ng still decides which side of the surface
+      // a direction lies on: the light and the reflected ray must stay on wo's side of the
+      // facet itself (pbrt's and Mitsuba's rule), or they would pass through it.
+      const Eigen::Vector3d ng = cos_dn < 0 ? hit.normal : Eigen::Vector3d(-hit.normal);
       const Eigen::Vector3d wo = -dir;
+      const Eigen::Vector3d n = BeautyNormal(hit, ng, wo, smooth_normals);  // n · wo > 0
       const double alpha = options.beauty_roughness;
+      const double cos_o = n.dot(wo);
+      const double fresnel = FresnelDielectric(cos_o, surface.eta);
       Eigen::Vector3d wl;
       double r;
       to_light(hit.position, &wl, &r);
-      const double cos_o = n.dot(wo), cos_l = n.dot(wl);
-      if (cos_l > 0 && cos_o > 0) {
+      const double cos_l = n.dot(wl);
+      if (cos_l > 0 && ng.dot(wl) > 0) {
         const Eigen::Vector3d h = (wo + wl).normalized();
         const double f = GgxD(n.dot(h), alpha) * GgxG1(cos_o, alpha) * GgxG1(cos_l, alpha) *
                          FresnelDielectric(std::abs(wl.dot(h)), surface.eta) /
                          (4 * cos_o * cos_l);
-        const Rgb tl =
-            ShadowTransmittance(hit.position, wl, r, state, rays, hit.geometry, hit.triangle);
+        const Rgb tl = ShadowTransmittance(hit.position, wl, r, state, rays, hit.geometry,
+                                           hit.triangle, nullptr, nullptr, smooth_normals);
         radiance += mis_weight() * f * cos_l * tl * light.intensity / (r * r);
       }
       if (sampler->Next() < fresnel) {
@@ -685,13 +710,14 @@ Rgb VolumePathTracer::TraceFrom(const Eigen::Vector3d& start_origin,
         const double cos_oh = wo.dot(h);
         const Eigen::Vector3d wi = 2 * cos_oh * h - wo;
         const double cos_i = n.dot(wi);
-        if (cos_oh <= 0 || cos_i <= 0) break;
+        if (cos_oh <= 0 || cos_i <= 0 || ng.dot(wi) <= 0) break;
         weight *= FresnelDielectric(cos_oh, surface.eta) / fresnel * GgxG1(cos_o, alpha) *
                   GgxG1(cos_i, alpha) * cos_oh / (cos_o * cos_h);
         dir = wi;
         continue;
       }
     } else {
+      const double fresnel = FresnelDielectric(std::abs(cos_dn), surface.eta);
       const double p_reflect = fixed ? 0.5 : fresnel;
       if (sampler->Next() < p_reflect) {
         dir = dir - 2 * cos_dn * hit.normal;

@@ -113,11 +113,13 @@ class VolumePathTracer : public Renderer {
   // Transmittance, boundary factors included, from p towards `dir` over `distance`, starting
   // inside the surfaces of `state`. Zero when a diffuse surface blocks the segment. A segment
   // that starts on a surface names its triangle, so that it is not hit again at t ≈ 0. With
-  // `score`, adds the segment's log-derivatives.
+  // `score`, adds the segment's log-derivatives. `smooth_normals` (the beauty pass only): the
+  // boundaries' Fresnel factors from the shading normals (BeautyNormal).
   Rgb ShadowTransmittance(const Eigen::Vector3d& p, const Eigen::Vector3d& dir, double distance,
                           MediumState state, uint64_t* rays, int start_geometry = -1,
                           int start_triangle = -1, PathScore* score = nullptr,
-                          const ParameterLayout* layout = nullptr) const;
+                          const ParameterLayout* layout = nullptr,
+                          bool smooth_normals = false) const;
 
   ScatteringVertex MakeScatteringVertex(const Region& region, const Eigen::Vector3d& p) const;
 
@@ -188,6 +190,13 @@ class VolumePathTracer : public Renderer {
   bool DentinCrossingRates(const SurfaceHit& hit, const Eigen::Vector3d& dir,
                            Eigen::Vector3d* dt_dc) const;
 
+  // The beauty pass's normal at a dielectric boundary hit, for light leaving it towards `wo`:
+  // the smooth shading normal (EmbreeScene::ShadingNormal) turned to wo's side of the surface.
+  // `facing` is the geometric normal on that side (facing · wo > 0); it is returned instead
+  // when `smooth` is false or the shading normal faces away from wo (at a coarse mesh's
+  // silhouette), so that cos(wo, n) > 0 always holds for the Fresnel and GGX terms.
+  Eigen::Vector3d BeautyNormal(const SurfaceHit& hit, const Eigen::Vector3d& facing,
+                               const Eigen::Vector3d& wo, bool smooth) const;
   Rgb SigmaT(const Region& region) const;
   const Surface& BoundarySurface(int geometry) const;
   bool NextHit(const Eigen::Vector3d& origin, const Eigen::Vector3d& dir, double t_max,

@@ -1,0 +1,175 @@
+// The beauty pass's smooth shading normals (issue 19): its highlight follows the surface the
+// mesh approximates, not the mesh's facets, while the image and gradient passes, which the fit
+// differentiates, never see them.
+#include <gtest/gtest.h>
+
+#include <Eigen/Geometry>
+#include <cmath>
+#include <cstdio>
+#include <random>
+
+#include "data/scene_parameters.h"
+#include "render/volume_path_tracer.h"
+#include "tests/test_scenes.h"
+
+namespace ivory {
+namespace {
+
+using testing::LookAtCamera;
+using testing::MakeBox;
+using testing::MakeMedium;
+using testing::MakeSphereTooth;
+
+Scene TranslucentSphereScene() {
+  Scene scene;
+  scene.render.spp = 4;
+  scene.cameras.push_back(LookAtCamera("c", {0, 0, 60}, 24, 16, 120));
+  PointLight light;
+  light.name = "L";
+  light.position = {20, -30, 80};
+  light.intensity = Rgb::Constant(1e4);
+  scene.lights.push_back(light);
+  scene.teeth.push_back(MakeSphereTooth(4, 2, MakeMedium(Rgb(1.0, 1.2, 1.5), Rgb(0.99, 0.98, 0.97)),
+                                        MakeMedium(Rgb(3, 3.5, 4), Rgb(0.95, 0.9, 0.8)), 2));
+  DiffuseObject backdrop;
+  backdrop.name = "backdrop";
+  backdrop.mesh = MakeBox({-60, -60, -30}, {60, 60, -20});
+  scene.diffuse.push_back(backdrop);
+  return scene;
+}
+
+struct Passes {
+  std::vector<Rgb> image, beauty;
+  std::vector<double> gradient;
+};
+
+Passes RenderPasses(const VolumePathTracer& tracer) {
+  RenderOptions options;
+  options.threads = 2;
+  Passes passes;
+  passes.image = tracer.RenderRadiance(0, 0, options);
+  const ParameterLayout layout = LayoutOf(tracer.scene());
+  const std::vector<Rgb> adjoint(passes.image.size(), Rgb::Ones());
+  passes.gradient.assign(layout.size(), 0.0);
+  tracer.RenderGradient(0, 0, adjoint, layout, options, GradientPassOptions(), &passes.gradient);
+  options.beauty = true;
+  passes.beauty = tracer.RenderRadiance(0, 0, options);
+  return passes;
+}
+
+bool BitIdentical(const std::vector<Rgb>& a, const std::vector<Rgb>& b) {
+  if (a.size() != b.size()) return false;
+  for (size_t i = 0; i < a.size(); ++i) {
+    if ((a[i] != b[i]).any()) return false;
+  }
+  return true;
+}
+
+// Tilting every enamel vertex normal by up to ~35° changes the beauty render and leaves the
+// image and gradient passes bit for bit as they were: those passes never read shading normals.
+TEST(BeautyNormalsTest, ImageAndGradientPassesIgnoreVertexNormals) {
+  const Scene scene = TranslucentSphereScene();
+  VolumePathTracer tracer(scene);
+  const Passes before = RenderPasses(tracer);
+  const int enamel = tracer.embree().enamel_geometry(0);
+  std::vector<Eigen::Vector3d> tilted = tracer.embree().vertex_normals(enamel);
+  ASSERT_EQ(tilted.size(), scene.teeth[0].enamel_mesh.positions.size());
+  std::mt19937 rng(5);
+  std::uniform_real_distribution<double> u(-0.35, 0.35);
+  for (Eigen::Vector3d& n : tilted) n = (n + Eigen::Vector3d(u(rng), u(rng), u(rng))).normalized();
+  tracer.mutable_embree()->SetVertexNormals(enamel, tilted);
+  const Passes after = RenderPasses(tracer);
+
+  EXPECT_TRUE(BitIdentical(before.image, after.image));
+  EXPECT_EQ(before.gradient, after.gradient);
+  EXPECT_FALSE(BitIdentical(before.beauty, after.beauty));
+  double image_sum = 0, gradient_norm = 0;
+  for (const Rgb& p : before.image) image_sum += p.sum();
+  for (double g : before.gradient) gradient_norm += g * g;
+  EXPECT_GT(image_sum, 0);
+  EXPECT_GT(gradient_norm, 0);
+}
+
+// A black, opaque-looking sphere (albedo 0, σt 20/mm: nothing comes back from inside) shows
+// only its highlight. Tessellated coarsely (320 triangles, a facet ~7 pixels across) and finely
+// (20,480), the beauty renders agree with smooth normals; with the facets' normals the coarse
+// highlight is a few flat-lit facets, far from the fine one (measured: relative L1 difference
+// 0.058 against 0.64).
+Scene BlackSphereScene(int subdivisions) {
+  Scene scene;
+  scene.render.spp = 16;
+  scene.cameras.push_back(LookAtCamera("c", {0, 0, 40}, 64, 64, 240));
+  PointLight light;
+  light.name = "L";
+  light.position = {25, -15, 40};
+  light.intensity = Rgb::Constant(1e4);
+  scene.lights.push_back(light);
+  const Medium black = MakeMedium(Rgb::Constant(20), Rgb::Zero());
+  scene.teeth.push_back(MakeSphereTooth(4, 2, black, black, subdivisions));
+  scene.teeth[0].surface.eta = 1.631;
+  return scene;
+}
+
+struct Highlight {
+  double sum = 0;
+  Eigen::Vector2d centroid = Eigen::Vector2d::Zero();
+  int bright_pixels = 0;  // above half the peak
+};
+
+Highlight MeasureHighlight(const std::vector<Rgb>& image, int width) {
+  Highlight h;
+  double peak = 0;
+  for (size_t i = 0; i < image.size(); ++i) {
+    const double v = image[i].mean();
+    h.sum += v;
+    h.centroid += v * Eigen::Vector2d(double(i % width), double(i / width));
+    peak = std::max(peak, v);
+  }
+  h.centroid /= h.sum;
+  for (const Rgb& p : image) h.bright_pixels += p.mean() > 0.5 * peak;
+  return h;
+}
+
+double RelativeL1(const std::vector<Rgb>& a, const std::vector<Rgb>& b) {
+  double diff = 0, total = 0;
+  for (size_t i = 0; i < a.size(); ++i) {
+    diff += (a[i] - b[i]).abs().sum();
+    total += b[i].sum();
+  }
+  return diff / total;
+}
+
+TEST(BeautyNormalsTest, CoarseSphereHighlightMatchesFineSphere) {
+  const Scene coarse_scene = BlackSphereScene(2), fine_scene = BlackSphereScene(5);
+  VolumePathTracer coarse(coarse_scene), fine(fine_scene);
+  RenderOptions options;
+  options.beauty = true;
+  options.threads = 2;
+  const std::vector<Rgb> fine_image = fine.RenderRadiance(0, 0, options);
+  const std::vector<Rgb> smooth = coarse.RenderRadiance(0, 0, options);
+  options.beauty_smooth_normals = false;
+  const std::vector<Rgb> faceted = coarse.RenderRadiance(0, 0, options);
+
+  const Highlight f = MeasureHighlight(fine_image, 64), s = MeasureHighlight(smooth, 64),
+                  c = MeasureHighlight(faceted, 64);
+  const double smooth_l1 = RelativeL1(smooth, fine_image),
+               faceted_l1 = RelativeL1(faceted, fine_image);
+  std::printf(
+      "fine: sum %.4g, centroid (%.2f, %.2f), %d bright px\n"
+      "coarse smooth: sum %.4g, centroid (%.2f, %.2f), %d bright px, L1 to fine %.3f\n"
+      "coarse faceted: sum %.4g, centroid (%.2f, %.2f), %d bright px, L1 to fine %.3f\n",
+      f.sum, f.centroid.x(), f.centroid.y(), f.bright_pixels, s.sum, s.centroid.x(), s.centroid.y(),
+      s.bright_pixels, smooth_l1, c.sum, c.centroid.x(), c.centroid.y(), c.bright_pixels,
+      faceted_l1);
+  EXPECT_GT(f.sum, 0);
+  EXPECT_NEAR(s.sum, f.sum, 0.05 * f.sum);
+  EXPECT_LT((s.centroid - f.centroid).norm(), 0.5);
+  EXPECT_LT(smooth_l1, 0.2);
+  EXPECT_GT(faceted_l1, 3 * smooth_l1);
+  // The highlight's core, not a flat-lit block of facets (measured: 13, 13 and 144 pixels).
+  EXPECT_LE(std::abs(s.bright_pixels - f.bright_pixels), 0.3 * f.bright_pixels + 2);
+  EXPECT_GT(c.bright_pixels, 3 * f.bright_pixels);
+}
+
+}  // namespace
+}  // namespace ivory
