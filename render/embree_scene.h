@@ -27,7 +27,7 @@ struct GeometryInfo {
 struct SurfaceHit {
   double t = 0;               // distance along the (unit) ray direction
   Eigen::Vector3d position;   // origin + t * direction
-  Eigen::Vector3d normal;     // unit geometric normal, outward for closed meshes (every pass)
+  Eigen::Vector3d normal;     // unit geometric normal, outward for closed meshes
   Eigen::Vector2d uv = Eigen::Vector2d::Zero();
   double b[3] = {0, 0, 0};    // barycentrics of the triangle's vertices
   int geometry = -1;
@@ -90,9 +90,9 @@ class EmbreeScene {
  private:
   struct Geometry {
     GeometryInfo info;
-    const TriangleMesh* mesh;               // topology and UVs
-    std::vector<Eigen::Vector3d> positions;  // current (deformed) positions, double
-    std::vector<float> float_positions;      // Embree's copy (+ padding)
+    const TriangleMesh* mesh;                     // topology and UVs
+    std::vector<Eigen::Vector3d> positions;       // current (deformed) positions, double
+    std::vector<float> float_positions;           // Embree's copy (+ padding)
     std::vector<Eigen::Vector3d> vertex_normals;  // beauty-pass shading normals, or empty
     RTCGeometry handle = nullptr;
   };

@@ -99,8 +99,7 @@ const Surface& VolumePathTracer::BoundarySurface(int geometry) const {
   return scene_.teeth[info.object].surface;
 }
 
-Eigen::Vector3d VolumePathTracer::BeautyNormal(const SurfaceHit& hit,
-                                               const Eigen::Vector3d& facing,
+Eigen::Vector3d VolumePathTracer::BeautyNormal(const SurfaceHit& hit, const Eigen::Vector3d& facing,
                                                const Eigen::Vector3d& wo, bool smooth) const {
   if (!smooth) return facing;
   const Eigen::Vector3d shading = embree_.ShadingNormal(hit);

@@ -4,11 +4,13 @@
 #include <gtest/gtest.h>
 
 #include <Eigen/Geometry>
+#include <algorithm>
 #include <cmath>
 #include <cstdio>
 #include <random>
 
 #include "data/scene_parameters.h"
+#include "model/constants.h"
 #include "render/volume_path_tracer.h"
 #include "tests/test_scenes.h"
 
@@ -36,6 +38,45 @@ Scene TranslucentSphereScene() {
   backdrop.mesh = MakeBox({-60, -60, -30}, {60, 60, -20});
   scene.diffuse.push_back(backdrop);
   return scene;
+}
+
+// The scene's hits carry barycentrics in the order of their triangle's vertices, so that the
+// enamel's shading normal at a hit on a coarse sphere is the sphere's normal there (to the
+// ~0.6° of the vertex normals themselves), where the facet's normal is off by up to ~10°. The
+// dentin and the backdrop get no vertex normals: their shading normal is the geometric one.
+TEST(BeautyNormalsTest, ShadingNormalAtHitsFollowsTheSphere) {
+  const Scene scene = TranslucentSphereScene();
+  const EmbreeScene embree(scene);
+  const int enamel = embree.enamel_geometry(0);
+  EXPECT_EQ(embree.vertex_normals(enamel).size(), scene.teeth[0].enamel_mesh.positions.size());
+  EXPECT_TRUE(embree.vertex_normals(embree.dentin_geometry(0)).empty());
+  std::mt19937 rng(3);
+  std::uniform_real_distribution<double> u(-3.9, 3.9);
+  double worst_shading = 0, worst_facet = 0;
+  int hits = 0;
+  for (int i = 0; i < 400; ++i) {
+    const Eigen::Vector3d origin(u(rng), u(rng), 30);
+    SurfaceHit hit;
+    if (!embree.Intersect(origin, Eigen::Vector3d(0, 0, -1), 0, 1e30, &hit)) continue;
+    if (hit.geometry != enamel) continue;
+    ++hits;
+    const Eigen::Vector3d sphere = hit.position.normalized();
+    auto degrees = [](const Eigen::Vector3d& a, const Eigen::Vector3d& b) {
+      return std::atan2(a.cross(b).norm(), a.dot(b)) * 180 / kPi;
+    };
+    worst_shading = std::max(worst_shading, degrees(embree.ShadingNormal(hit), sphere));
+    worst_facet = std::max(worst_facet, degrees(hit.normal, sphere));
+  }
+  std::printf("%d hits: worst angle to the sphere's normal %.3f° shading, %.3f° facet\n", hits,
+              worst_shading, worst_facet);
+  EXPECT_GT(hits, 200);
+  EXPECT_LT(worst_shading, 1.0);
+  EXPECT_GT(worst_facet, 5.0);
+  // A hit on the backdrop: no vertex normals, the geometric normal.
+  SurfaceHit back;
+  ASSERT_TRUE(embree.Intersect({10, 10, 30}, Eigen::Vector3d(0, 0, -1), 0, 1e30, &back));
+  EXPECT_EQ(embree.info(back.geometry).kind, SurfaceKind::kDiffuse);
+  EXPECT_EQ(embree.ShadingNormal(back), back.normal);
 }
 
 struct Passes {
