@@ -11,6 +11,7 @@
 
 #include "data/scene_parameters.h"
 #include "model/constants.h"
+#include "render/pinhole_camera.h"
 #include "render/volume_path_tracer.h"
 #include "tests/test_scenes.h"
 
@@ -210,6 +211,58 @@ TEST(BeautyNormalsTest, CoarseSphereHighlightMatchesFineSphere) {
   // The highlight's core, not a flat-lit block of facets (measured: 13, 13 and 144 pixels).
   EXPECT_LE(std::abs(s.bright_pixels - f.bright_pixels), 0.3 * f.bright_pixels + 2);
   EXPECT_GT(c.bright_pixels, 3 * f.bright_pixels);
+}
+
+// Where the shading normal disagrees with the facet, the facet decides the side: the black
+// coarse sphere lit from the side (+x, 90° from the camera) has facets just past the terminator
+// that face away from the light while their interpolated normals still lean towards it. Their
+// pixels must stay exactly black (the light connection would pass through the facet, and the
+// shadow ray through the thin cap beyond it is far from opaque), while the lit side is bright.
+TEST(BeautyNormalsTest, FacetsFacingAwayFromTheLightGetNoHighlight) {
+  Scene scene = BlackSphereScene(2);
+  scene.lights[0].position = {200, 0, 0};
+  VolumePathTracer tracer(scene);
+  RenderOptions options;
+  options.beauty = true;
+  options.beauty_roughness = 0.5;  // a broad lobe: the terminator gets light if anything leaks
+  options.threads = 2;
+  const std::vector<Rgb> image = tracer.RenderRadiance(0, 0, options);
+  const Camera& camera = scene.cameras[0];
+  const PinholeCamera pinhole(camera);
+  const EmbreeScene& embree = tracer.embree();
+  double away_sum = 0, lit_sum = 0;
+  int away = 0, away_leaning = 0;
+  for (int y = 0; y < camera.height; ++y) {
+    for (int x = 0; x < camera.width; ++x) {
+      // The pixel is "away" when its centre and corners all see facets facing away from the light
+      // (the box filter integrates over the whole pixel).
+      bool all_away = true, any_leaning = false;
+      for (const auto& [dx, dy] : {std::pair(0.5, 0.5), std::pair(0.0, 0.0), std::pair(1.0, 0.0),
+                                   std::pair(0.0, 1.0), std::pair(1.0, 1.0)}) {
+        SurfaceHit hit;
+        if (!embree.Intersect(pinhole.center(), pinhole.Direction(x + dx, y + dy), 0, 1e30, &hit)) {
+          all_away = false;
+          break;
+        }
+        const Eigen::Vector3d wl = (scene.lights[0].position - hit.position).normalized();
+        all_away = all_away && hit.normal.dot(wl) < 0;
+        any_leaning = any_leaning || embree.ShadingNormal(hit).dot(wl) > 0;
+      }
+      const double v = image[size_t(y) * camera.width + x].sum();
+      if (all_away) {
+        ++away;
+        away_leaning += any_leaning;
+        away_sum += v;
+      } else {
+        lit_sum += v;
+      }
+    }
+  }
+  std::printf("%d pixels on facets facing away (%d with shading normals towards the light)\n", away,
+              away_leaning);
+  EXPECT_GT(away_leaning, 10);
+  EXPECT_EQ(away_sum, 0.0);
+  EXPECT_GT(lit_sum, 0.0);
 }
 
 }  // namespace
