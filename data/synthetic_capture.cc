@@ -185,6 +185,10 @@ bool BuildSyntheticCapture(const SyntheticCaptureOptions& options, Scene* captur
              ")";
     return false;
   }
+  if (!(options.start_offset > -1.0 && options.start_offset <= 1.0)) {
+    *error = "start_offset: " + std::to_string(options.start_offset) + " is not in (-1, 1]";
+    return false;
+  }
   Scene s;
   s.render.max_depth = options.max_depth;
   s.render.spp = options.spp;
@@ -292,6 +296,17 @@ bool BuildSyntheticCapture(const SyntheticCaptureOptions& options, Scene* captur
       d.albedo[c] = std::clamp(
           d.albedo[c] * (1.0 + 0.15 * PerturbationUniform(seed, kCavityStream, kAlbedo, c)), 0.01,
           1.0);
+    }
+  }
+  // A start further from the truth than the literature, when asked: the truth is built above
+  // from the literature values and does not depend on it.
+  if (options.start_offset != 0.0) {
+    const double f = 1.0 + options.start_offset;
+    for (Tooth& tooth : s.teeth) {
+      for (Medium* m : {&tooth.enamel, &tooth.dentin}) {
+        m->sigma_t *= f;
+        m->albedo = 1.0 - (1.0 - m->albedo) * f;
+      }
     }
   }
   *capture = std::move(s);

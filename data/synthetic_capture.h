@@ -71,6 +71,11 @@ struct SyntheticCaptureOptions {
   // it shadows the lights behind.
   bool full_sphere_lights = false;
   bool backdrop = true;  // --teeth=1 only
+  // The starting point (scene.json) of every tooth's enamel and dentin moved away from the
+  // literature values: sigma_t *= 1 + start_offset and 1 - albedo *= 1 + start_offset, so that
+  // a fit has somewhere to go. In (-1, 1]; 0: the literature start. The
+  // truth does not depend on it.
+  double start_offset = 0.0;
 };
 
 // Builds the capture (literature parameters, dentin weights 0) and its ground truth (same

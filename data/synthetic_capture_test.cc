@@ -601,5 +601,31 @@ TEST(SyntheticCaptureTest, SensorNoiseHasPoissonGaussianStatistics) {
   for (float v : same.pixels) EXPECT_EQ(v, 0.25f);
 }
 
+TEST(SyntheticCaptureTest, StartOffsetMovesTheStartNotTheTruth) {
+  SyntheticCaptureOptions o;
+  o.lights = 2;
+  Scene truth0, truth1;
+  const Scene start0 = Build(o, &truth0);
+  o.start_offset = 0.5;
+  const Scene start1 = Build(o, &truth1);
+  const Tooth &a = start0.teeth[0], &b = start1.teeth[0];
+  for (int c = 0; c < 3; ++c) {
+    EXPECT_DOUBLE_EQ(b.enamel.sigma_t[c], 1.5 * a.enamel.sigma_t[c]);
+    EXPECT_DOUBLE_EQ(b.dentin.sigma_t[c], 1.5 * a.dentin.sigma_t[c]);
+    EXPECT_NEAR(1 - b.enamel.albedo[c], 1.5 * (1 - a.enamel.albedo[c]), 1e-15);
+    EXPECT_NEAR(1 - b.dentin.albedo[c], 1.5 * (1 - a.dentin.albedo[c]), 1e-15);
+    EXPECT_EQ(truth1.teeth[0].enamel.sigma_t[c], truth0.teeth[0].enamel.sigma_t[c]);
+    EXPECT_EQ(truth1.teeth[0].dentin.albedo[c], truth0.teeth[0].dentin.albedo[c]);
+  }
+  EXPECT_TRUE((b.enamel.phase.g1 == a.enamel.phase.g1).all());  // the phase is not moved
+  Scene x, y;
+  std::string error;
+  for (double bad : {-1.0, 1.5, std::nan("")}) {
+    o.start_offset = bad;
+    EXPECT_FALSE(BuildSyntheticCapture(o, &x, &y, &error)) << bad;
+    EXPECT_NE(error.find("start_offset"), std::string::npos) << error;
+  }
+}
+
 }  // namespace
 }  // namespace ivory

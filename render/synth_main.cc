@@ -40,6 +40,9 @@ DEFINE_int32(tooth_segments, 48, "Vertices per ring (even).");
 DEFINE_double(camera_distance, 280.0, "Camera distance from the teeth, mm.");
 DEFINE_double(side_angle, 27.5, "Azimuth of the left/right cameras, degrees.");
 DEFINE_double(light_distance, 1000.0, "Light distance from the teeth, mm.");
+DEFINE_double(start_offset, 0.0,
+              "Move scene.json's enamel and dentin away from the literature start: sigma_t and "
+              "1 - albedo times 1 + F (the truth does not change). In (-1, 1].");
 DEFINE_double(light_intensity, 0.0,
               "Radiant intensity per channel (0: ~0.4 linear radiance on a lit tooth).");
 
@@ -70,6 +73,7 @@ int Main() {
   o.camera_side_angle_deg = FLAGS_side_angle;
   o.light_distance = FLAGS_light_distance;
   o.light_intensity = FLAGS_light_intensity;
+  o.start_offset = FLAGS_start_offset;
   if (FLAGS_noise && !(FLAGS_noise_gain > 0 && FLAGS_noise_read >= 0)) {
     return Fail("--noise_gain must be > 0 and --noise_read >= 0");
   }
