@@ -32,25 +32,49 @@ Eigen::Vector2d SuperellipseUnit(double phi, double n) {
   return {std::copysign(std::pow(std::abs(c), e), c), std::copysign(std::pow(std::abs(s), e), s)};
 }
 
-// Axial position of ring parameter s in (0, 1): denser near the poles, where the caps curve
-// fastest (spacing there is 1 - kPoleDensity of the mean).
-double AxialMap(double s) {
-  constexpr double kPoleDensity = 0.8;
-  return s - kPoleDensity * std::sin(2.0 * M_PI * s) / (2.0 * M_PI);
-}
+// Relative ring density along the tooth: the root, which the gums hide in a jaw, gets fewer
+// rings than the crown.
+double RingDensity(double a) { return 0.6 + 0.4 * SmootherStep((a + 4.0) / 4.0); }
+
+// A cusp of the occlusal table, in coordinates normalised by the section's half widths at the
+// start of the occlusal cap (x / wx, (z - zc) / wz of the labial or lingual half): position,
+// relative height (1: the tallest) and Gaussian widths.
+struct Cusp {
+  double x, z, height, sx, sz;
+};
 
 // The outer shape of one tooth type: knots over the axial coordinate a (mm).
 struct ToothSpec {
   ToothDimensions dims;
-  Knots wx, wz, zc, n;                // half widths, labial offset of the section centre, exponent
-  double apex_cap = 2.0;              // elliptic cap at the apex, mm
-  double top_cap = 1.5;               // cap at the incisal edge / occlusal end, mm
-  double top_px = 2.0, top_pz = 2.0;  // its superellipse exponents in x and z
-  Knots gap_x, gap_z;                 // enamel thickness: half-width reductions of the dentin
-  double dentin_apex_gap = 0.35;      // dentin pole below the enamel apex, mm
+  Knots wx;                   // mesio-distal half width
+  Knots labial, lingual;      // z of the labial and lingual outlines (the proximal view)
+  Knots n_labial, n_lingual;  // superellipse exponents of the labial and lingual halves (>= 2)
+  // Where the section is widest mesio-distally (the contact ridge), as a fraction of the way
+  // from the lingual outline (0) to the labial one (1).
+  double ridge = 0.5;
+  double apex_cap = 2.0;  // elliptic cap at the apex, mm
+  // Cap at the incisal edge / occlusal end: its lengths (mm) and superellipse exponents in x
+  // and z. A short, flat z cap under a longer x cap is an incisal edge: thin labio-lingually,
+  // straight mesio-distally with rounded incisal angles; px < 2 slopes to a cusp tip.
+  double top_cap_x = 1.5, top_cap_z = 1.5;
+  double top_px = 2.0, top_pz = 2.0;
+  // Posterior teeth: cusps on the occlusal table, the fossae and grooves between them carved
+  // fossa_depth (mm) deep; the table's rim (the marginal ridges) keeps its height.
+  std::vector<Cusp> cusps;
+  double cusp_ring = 0.5;  // normalised distance of the cusp tips from the table's centre
+  double fossa_depth = 0.0;
+  Knots gap_x, gap_z;             // enamel thickness: half-width reductions of the dentin
+  double dentin_apex_gap = 0.35;  // dentin pole below the enamel apex, mm
   double dentin_apex_cap = 1.2;
   double dentin_top_cap = 1.4;
 };
+
+// Knots of the form {a, v} scaled in v.
+Knots Scaled(Knots knots, double k) {
+  for (auto& p : knots) p.second *= k;
+  return knots;
+}
+Knots Negated(Knots knots) { return Scaled(std::move(knots), -1.0); }
 
 ToothSpec Spec(ToothType type) {
   ToothSpec s;
@@ -60,32 +84,54 @@ ToothSpec Spec(ToothType type) {
   // root the dentin reaches almost to the surface (cementum is not modelled).
   switch (type) {
     case ToothType::kCentralIncisor:
-      s.wx = {{-R, 1.1}, {-8, 2.2}, {-3, 3.2}, {0, 3.5}, {3.5, 3.95}, {7.5, 4.25}, {C, 4.15}};
-      s.wz = {{-R, 1.0},  {-8, 2.0},  {-3, 2.8},  {0, 3.0},
-              {2.0, 3.5}, {5.0, 2.6}, {8.7, 1.0}, {C, 0.5}};
-      s.zc = {{0, 0}, {2.0, 0}, {C, 1.2}};
-      s.n = {{-R, 2.0}, {0, 2.1}, {3, 2.4}, {C, 2.6}};
-      s.top_cap = 1.5, s.top_px = 4.0, s.top_pz = 2.0;
+      // Labial view: narrowest at the cervical line, widest at the contact areas in the incisal
+      // third. Proximal view: a wedge; the labial outline convex from its cervical height of
+      // contour to the edge, the lingual one bulging at the cingulum and then concave (the
+      // lingual fossa) up to a thin incisal edge just labial of the root axis.
+      s.wx = {{-R, 1.1},  {-8, 2.2},  {-3, 3.1},   {-0.8, 3.42}, {0, 3.5},
+              {1.5, 3.7}, {4.5, 4.0}, {8.3, 4.25}, {C, 4.05}};
+      s.labial = {{-R, 1.0}, {-8, 2.0}, {-3, 2.75}, {0, 3.0}, {1.4, 3.5},
+                  {4, 3.3},  {7, 2.6},  {9.5, 1.6}, {C, 1.2}};
+      s.lingual = {{-R, -1.0},  {-8, -2.0},  {-3, -2.75}, {0, -3.0},   {1.2, -3.45},
+                   {2.6, -3.0}, {4.6, -1.6}, {7, -0.4},   {9.5, 0.25}, {C, 0.5}};
+      s.n_labial = {{-R, 2.0}, {0, 2.1}, {3, 2.3}, {C, 2.5}};
+      s.n_lingual = {{-R, 2.0}, {0, 2.0}, {C, 2.3}};
+      s.ridge = 0.55;
+      s.top_cap_x = 1.0, s.top_px = 3.5;
+      s.top_cap_z = 0.45, s.top_pz = 2.0;
       s.gap_x = {{-1, 0.15}, {0, 0.35}, {1.5, 0.6}, {4, 0.9}, {7, 1.0}, {8.7, 0.9}};
-      s.gap_z = {{-1, 0.15}, {0, 0.35}, {1.5, 0.55}, {4, 0.85}, {6.5, 0.9}, {8.7, 0.6}};
+      s.gap_z = {{-1, 0.15}, {0, 0.35}, {1.5, 0.5}, {4, 0.7}, {6.5, 0.6}, {8.7, 0.45}};
       break;
     case ToothType::kLateralIncisor:
-      s.wx = {{-R, 0.8}, {-8, 1.65}, {-3, 2.3}, {0, 2.5}, {3, 2.95}, {6.5, 3.25}, {C, 3.05}};
-      s.wz = {{-R, 0.85}, {-8, 1.65}, {-3, 2.35},  {0, 2.5},
-              {1.8, 3.0}, {4.5, 2.2}, {7.3, 0.95}, {C, 0.5}};
-      s.zc = {{0, 0}, {1.8, 0}, {C, 1.0}};
-      s.n = {{-R, 2.0}, {0, 2.1}, {3, 2.4}, {C, 2.6}};
-      s.top_cap = 1.5, s.top_px = 3.0, s.top_pz = 2.0;
+      s.wx = {{-R, 0.8},   {-8, 1.65}, {-3, 2.2}, {-0.8, 2.44}, {0, 2.5},
+              {1.3, 2.68}, {4, 3.0},   {7, 3.25}, {C, 3.0}};
+      s.labial = {{-R, 0.85}, {-8, 1.65}, {-3, 2.3}, {0, 2.5}, {1.2, 3.0},
+                  {3.5, 2.8}, {6, 2.2},   {8, 1.45}, {C, 1.1}};
+      s.lingual = {{-R, -0.85},  {-8, -1.65}, {-3, -2.3}, {0, -2.5}, {1.0, -2.95},
+                   {2.3, -2.55}, {4, -1.4},   {6, -0.35}, {8, 0.25}, {C, 0.45}};
+      s.n_labial = {{-R, 2.0}, {0, 2.2}, {3, 2.6}, {C, 2.8}};
+      s.n_lingual = {{-R, 2.0}, {0, 2.0}, {C, 2.3}};
+      s.ridge = 0.55;
+      // The lateral's incisal angles are rounder than the central's.
+      s.top_cap_x = 1.4, s.top_px = 2.5;
+      s.top_cap_z = 0.45, s.top_pz = 2.0;
       s.gap_x = {{-1, 0.15}, {0, 0.35}, {1.3, 0.55}, {3.5, 0.85}, {6, 0.9}, {7.3, 0.8}};
-      s.gap_z = {{-1, 0.15}, {0, 0.35}, {1.3, 0.5}, {3.5, 0.8}, {5.5, 0.85}, {7.3, 0.55}};
+      s.gap_z = {{-1, 0.15}, {0, 0.35}, {1.3, 0.45}, {3.5, 0.65}, {5.5, 0.55}, {7.3, 0.42}};
       break;
     case ToothType::kCanine:
-      s.wx = {{-R, 1.0}, {-10, 2.0}, {-4, 2.6}, {0, 2.75}, {3, 3.3}, {6.3, 3.75}, {C, 3.3}};
-      s.wz = {{-R, 1.1}, {-10, 2.4}, {-4, 3.3}, {0, 3.5}, {2.5, 4.0}, {6, 3.0}, {C, 1.6}};
-      s.zc = {{0, 0}, {2.5, 0}, {C, 0.9}};
-      s.n = {{-R, 2.0}, {0, 2.1}, {3, 2.3}, {C, 2.3}};
-      // A pointed cusp: long cap with p < 2 across (the cusp ridges slope to the tip).
-      s.top_cap = 4.0, s.top_px = 1.7, s.top_pz = 2.0;
+      s.wx = {{-R, 1.0}, {-10, 2.0}, {-4, 2.6},   {-0.8, 2.7},
+              {0, 2.75}, {3, 3.3},   {6.3, 3.75}, {C, 3.5}};
+      s.labial = {{-R, 1.1},  {-10, 2.4}, {-4, 3.3},  {0, 3.5},
+                  {2.5, 4.0}, {6, 3.5},   {8.5, 2.6}, {C, 1.9}};
+      s.lingual = {{-R, -1.1},  {-10, -2.4}, {-4, -3.3},  {0, -3.5}, {2.0, -4.0},
+                   {3.8, -3.0}, {6, -1.6},   {8.5, -0.7}, {C, -0.3}};
+      s.n_labial = {{-R, 2.0}, {0, 2.1}, {3, 2.3}, {C, 2.3}};
+      s.n_lingual = {{-R, 2.0}, {0, 2.0}, {C, 2.1}};
+      s.ridge = 0.5;
+      // A cusp tip: nearly straight cusp ridges (px close to 1) sloping from the contact areas
+      // to the tip, which is rounded labio-lingually.
+      s.top_cap_x = 2.6, s.top_px = 1.1;
+      s.top_cap_z = 1.6, s.top_pz = 2.0;
       s.gap_x = {{-1, 0.15}, {0, 0.35}, {1.5, 0.6}, {4, 0.9}, {7.7, 0.9}};
       s.gap_z = {{-1, 0.15}, {0, 0.35}, {1.5, 0.55}, {4, 0.9}, {7.7, 0.9}};
       s.dentin_top_cap = 2.5;
@@ -94,11 +140,15 @@ ToothSpec Spec(ToothType type) {
     case ToothType::kSecondPremolar: {
       const double k = s.dims.crown_md / 7.0;  // second premolar: slightly narrower
       s.wx = {{-R, 1.0}, {-8, 1.9}, {-3, 2.4}, {0, 2.5}, {3, 3.15 * k}, {6, 3.5 * k}, {C, 3.2 * k}};
-      s.wz = {{-R, 1.3}, {-8, 2.9}, {-3, 3.8}, {0, 4.0}, {3, 4.5}, {6, 4.2}, {C, 3.4}};
-      s.zc = {{0, 0}, {C, 0}};
-      s.n = {{-R, 2.0}, {0, 2.2}, {3, 2.5}, {C, 2.6}};
-      // Flat occlusal table with rounded rims.
-      s.top_cap = 2.2, s.top_px = 3.0, s.top_pz = 3.0;
+      const Knots wz = {{-R, 1.3}, {-8, 2.9}, {-3, 3.8}, {0, 4.0}, {3, 4.5}, {6, 4.2}, {C, 3.4}};
+      s.labial = wz, s.lingual = Negated(wz);
+      s.n_labial = s.n_lingual = {{-R, 2.0}, {0, 2.2}, {3, 2.5}, {C, 2.6}};
+      // Occlusal table with rounded rims, a buccal and a (shorter) lingual cusp either side of
+      // the mesio-distal central groove.
+      s.top_cap_x = s.top_cap_z = 2.4, s.top_px = s.top_pz = 2.2;
+      const double lingual_cusp = type == ToothType::kFirstPremolar ? 0.8 : 0.95;
+      s.cusps = {{0.0, 0.5, 1.0, 0.45, 0.24}, {0.0, -0.5, lingual_cusp, 0.45, 0.24}};
+      s.fossa_depth = 1.4;
       const double top = C - s.dims.incisal_enamel;
       s.gap_x = {{-1, 0.15}, {0, 0.35}, {1.5, 0.6}, {4, 0.95}, {top, 1.0}};
       s.gap_z = {{-1, 0.15}, {0, 0.35}, {1.5, 0.6}, {4, 1.0}, {top, 1.1}};
@@ -112,11 +162,20 @@ ToothSpec Spec(ToothType type) {
       const double hx = s.dims.cervical_md / 2, mx = s.dims.crown_md / 2;
       s.wx = {{-R, first ? 2.2 : 2.0},          {-7, 0.82 * hx}, {-3, 0.96 * hx}, {0, hx},
               {2.5, 0.7 * hx + 0.3 * mx + 0.5}, {4.5, mx},       {C, 0.9 * mx}};
-      s.wz = {{-R, 2.6}, {-7, 4.0}, {-3, 4.8}, {0, 5.0}, {2.5, 5.5}, {5, 5.3}, {C, 4.6}};
-      s.zc = {{0, 0}, {C, 0}};
-      s.n = {{-R, 2.4}, {0, 2.6}, {2.5, 3.0}, {C, 3.0}};
+      const Knots wz = {{-R, 2.6}, {-7, 4.0}, {-3, 4.8}, {0, 5.0}, {2.5, 5.5}, {5, 5.3}, {C, 4.6}};
+      s.labial = wz, s.lingual = Negated(wz);
+      s.n_labial = s.n_lingual = {{-R, 2.4}, {0, 2.6}, {2.5, 3.0}, {C, 3.0}};
       s.apex_cap = 3.0;
-      s.top_cap = 2.4, s.top_px = 3.0, s.top_pz = 3.0;
+      s.top_cap_x = s.top_cap_z = 2.6, s.top_px = s.top_pz = 2.5;
+      // Four cusps (mesio- and disto-buccal, mesio- and disto-lingual) around the central
+      // fossa, the grooves between them; symmetric in x like the rest of the tooth.
+      const double lingual_cusp = first ? 0.9 : 0.8;
+      s.cusps = {{0.42, 0.42, 1.0, 0.3, 0.3},
+                 {-0.42, 0.42, 1.0, 0.3, 0.3},
+                 {0.42, -0.42, lingual_cusp, 0.3, 0.3},
+                 {-0.42, -0.42, lingual_cusp, 0.3, 0.3}};
+      s.cusp_ring = 0.53;  // (0.42, 0.42) in the superellipse norm (n = 3)
+      s.fossa_depth = 2.0;
       const double top = C - s.dims.incisal_enamel;
       s.gap_x = {{-1, 0.15}, {0, 0.4}, {1.5, 0.7}, {3.5, 1.1}, {top, 1.2}};
       s.gap_z = {{-1, 0.15}, {0, 0.4}, {1.5, 0.7}, {3.5, 1.1}, {top, 1.2}};
@@ -128,30 +187,72 @@ ToothSpec Spec(ToothType type) {
   return s;
 }
 
+// A superelliptic cross-section whose labial (z > zc) and lingual halves have their own depth
+// and exponent; they meet at the contact ridge z = zc with a common vertical tangent (n >= 2).
 struct Section {
-  double wx, wz, zc, n;
+  double wx, wz_labial, wz_lingual, zc, n_labial, n_lingual;
+  // Position on the incisal/occlusal cap: the x cap factor, 1 below the cap, 0 at the pole.
+  double rim = 1.0;
+
+  // The point of angle phi on the unit section (x in [-1, 1], z in [-1, 1] labial positive).
+  Eigen::Vector2d Unit(double phi) const {
+    return SuperellipseUnit(phi, std::sin(phi) >= 0.0 ? n_labial : n_lingual);
+  }
+  Eigen::Vector2d Point(double phi) const {
+    const Eigen::Vector2d u = Unit(phi);
+    return {wx * u.x(), zc + (u.y() >= 0.0 ? wz_labial : wz_lingual) * u.y()};
+  }
 };
 
 // The enamel surface's section at axial position a (caps applied).
 class EnamelProfile {
  public:
   explicit EnamelProfile(const ToothSpec& spec)
-      : spec_(spec), wx_(spec.wx), wz_(spec.wz), zc_(spec.zc), n_(spec.n) {}
+      : spec_(spec),
+        wx_(spec.wx),
+        labial_(spec.labial),
+        lingual_(spec.lingual),
+        n_labial_(spec.n_labial),
+        n_lingual_(spec.n_lingual) {}
 
   double lo() const { return -spec_.dims.root_length; }
   double hi() const { return spec_.dims.crown_length; }
 
   Section At(double a) const {
-    const double u_top = (a - (hi() - spec_.top_cap)) / spec_.top_cap;
+    const double u_x = (a - (hi() - spec_.top_cap_x)) / spec_.top_cap_x;
+    const double u_z = (a - (hi() - spec_.top_cap_z)) / spec_.top_cap_z;
     const double u_apex = ((lo() + spec_.apex_cap) - a) / spec_.apex_cap;
     const double apex = CapFactor(u_apex, 2.0);
-    return {wx_(a) * apex * CapFactor(u_top, spec_.top_px),
-            wz_(a) * apex * CapFactor(u_top, spec_.top_pz), zc_(a), n_(a)};
+    const double gx = CapFactor(u_x, spec_.top_px), gz = CapFactor(u_z, spec_.top_pz);
+    const double lab = labial_(a), lin = lingual_(a);
+    const double zc = lin + spec_.ridge * (lab - lin);
+    Section q{wx_(a) * apex * gx, (lab - zc) * apex * gz, (zc - lin) * apex * gz, zc,
+              n_labial_(a),       n_lingual_(a)};
+    q.rim = gx;
+    return q;
+  }
+
+  // Axial offset of the point `unit` (Section::Unit) of section q: the occlusal table's
+  // fossae and grooves, 0 below the table and at the cusp tips.
+  double AxialOffset(const Section& q, const Eigen::Vector2d& unit) const {
+    if (spec_.cusps.empty()) return 0.0;
+    // Normalised position on the table, held at the ring of cusp tips beyond it: outside that
+    // ring the cusps' outer slopes are the cap's own rounded rim and the grooves between
+    // cusps run out over it, fading where the cap turns into the crown's sides.
+    const double g = std::min(q.rim, spec_.cusp_ring);
+    const double x = g * unit.x(), z = g * unit.y();
+    const double fade = 1.0 - SmootherStep((q.rim - 0.75) / 0.25);
+    double below_all = 1.0;  // prod (1 - cusp_k): 0 on a tallest cusp tip
+    for (const Cusp& c : spec_.cusps) {
+      const double dx = (x - c.x) / c.sx, dz = (z - c.z) / c.sz;
+      below_all *= 1.0 - c.height * std::exp(-0.5 * (dx * dx + dz * dz));
+    }
+    return -spec_.fossa_depth * fade * below_all;
   }
 
  private:
   const ToothSpec& spec_;
-  MonotoneCubic wx_, wz_, zc_, n_;
+  MonotoneCubic wx_, labial_, lingual_, n_labial_, n_lingual_;
 };
 
 // The dentin core: the enamel section narrowed by the thickness profile, with its own caps
@@ -178,10 +279,18 @@ class DentinProfile {
     double gx, gz;
     Caps(a, &gx, &gz);
     // The dentin range is chosen so that the narrowed widths stay positive.
-    const double wx = e.wx - gap_x_(a), wz = e.wz - gap_z_(a);
-    assert(wx > 0 && wz > 0);
-    return {std::max(wx, 0.0) * gx, std::max(wz, 0.0) * gz, e.zc, e.n};
+    const double wx = e.wx - gap_x_(a), gap = gap_z_(a);
+    const double lab = e.wz_labial - gap, lin = e.wz_lingual - gap;
+    assert(wx > 0 && lab > 0 && lin > 0);
+    return {std::max(wx, 0.0) * gx,
+            std::max(lab, 0.0) * gz,
+            std::max(lin, 0.0) * gz,
+            e.zc,
+            e.n_labial,
+            e.n_lingual};
   }
+
+  double AxialOffset(const Section&, const Eigen::Vector2d&) const { return 0.0; }
 
  private:
   const ToothSpec& spec_;
@@ -189,30 +298,70 @@ class DentinProfile {
   MonotoneCubic gap_x_, gap_z_;
 };
 
-// Sweeps `profile` from lo to hi: ring i at a(s_i), s_i = (i + 1) / (rings + 1).
+// Axial positions of `rings` rings between profile.lo() and hi(), equally spaced in the arc
+// length of the outline in the labial and proximal views (weighted by RingDensity): the caps,
+// where the outline turns toward the pole (the incisal edge, the cusp ridges, the occlusal
+// table), get as many rings per millimetre of surface as the sides.
+template <typename Profile>
+std::vector<double> RingPositions(const Profile& profile, int rings) {
+  constexpr int kSamples = 4096;
+  const double lo = profile.lo(), hi = profile.hi();
+  std::vector<double> length(kSamples + 1, 0.0);
+  Section prev = profile.At(lo);
+  for (int k = 1; k <= kSamples; ++k) {
+    const double a0 = lo + (hi - lo) * (k - 1) / kSamples, a1 = lo + (hi - lo) * k / kSamples;
+    const Section q = profile.At(a1);
+    const double da = a1 - a0;
+    const double dl =
+        0.5 *
+        (std::hypot(da, q.wx - prev.wx) +
+         std::hypot(da, 0.5 * (q.wz_labial + q.wz_lingual - prev.wz_labial - prev.wz_lingual)));
+    length[k] = length[k - 1] + dl * RingDensity(0.5 * (a0 + a1));
+    prev = q;
+  }
+  std::vector<double> a(rings);
+  int k = 0;
+  for (int i = 0; i < rings; ++i) {
+    const double target = length[kSamples] * (i + 1.0) / (rings + 1.0);
+    while (length[k + 1] < target) ++k;
+    const double t = (target - length[k]) / (length[k + 1] - length[k]);
+    a[i] = lo + (hi - lo) * (k + t) / kSamples;
+  }
+  return a;
+}
+
+// Sweeps `profile` from lo to hi: ring i at RingPositions' a_i, each point
+// moved along the axis by profile.AxialOffset. *axial gets every vertex's axial coordinate.
 template <typename Profile>
 TriangleMesh Sweep(const Profile& profile, int rings, int segments, std::vector<double>* axial) {
   const double lo = profile.lo(), hi = profile.hi();
-  std::vector<double> a(rings);
-  for (int i = 0; i < rings; ++i) a[i] = lo + (hi - lo) * AxialMap((i + 1.0) / (rings + 1.0));
+  const std::vector<double> a = RingPositions(profile, rings);
   std::vector<Section> sections(rings);
   for (int i = 0; i < rings; ++i) sections[i] = profile.At(a[i]);
   const Section first = profile.At(lo), last = profile.At(hi);
+  const double hi_moved = hi + profile.AxialOffset(last, Eigen::Vector2d::Zero());
   // Canonical frame: y = -a.
   TriangleMesh mesh = MakePolarGridMesh(
-      rings, segments, Eigen::Vector3d(0, -lo, first.zc), Eigen::Vector3d(0, -hi, last.zc),
+      rings, segments, Eigen::Vector3d(0, -lo, first.zc), Eigen::Vector3d(0, -hi_moved, last.zc),
       [&](int i, int j) {
         const Section& q = sections[i];
-        const Eigen::Vector2d u = SuperellipseUnit(2.0 * M_PI * j / segments, q.n);
-        return Eigen::Vector3d(q.wx * u.x(), -a[i], q.zc + q.wz * u.y());
+        const double phi = 2.0 * M_PI * j / segments;
+        const Eigen::Vector2d p = q.Point(phi);
+        return Eigen::Vector3d(p.x(), -(a[i] + profile.AxialOffset(q, q.Unit(phi))), p.y());
       });
-  if (axial != nullptr) {
-    axial->clear();
-    axial->push_back(lo);
-    for (int i = 0; i < rings; ++i) axial->insert(axial->end(), segments, a[i]);
-    axial->push_back(hi);
-  }
+  axial->resize(mesh.positions.size());
+  for (size_t v = 0; v < mesh.positions.size(); ++v) (*axial)[v] = -mesh.positions[v].y();
   return mesh;
+}
+
+// Scales the crown part (a > 0, y < 0) of `mesh` axially by k.
+void ScaleCrown(double k, TriangleMesh* mesh, std::vector<double>* axial) {
+  for (Eigen::Vector3d& p : mesh->positions) {
+    if (p.y() < 0.0) p.y() *= k;
+  }
+  for (double& a : *axial) {
+    if (a > 0.0) a *= k;
+  }
 }
 
 }  // namespace
@@ -281,8 +430,19 @@ ToothShape MakeTooth(ToothType type, const ToothShapeOptions& options) {
   shape.dimensions = spec.dims;
   shape.enamel = Sweep(enamel, options.rings, options.segments, &shape.enamel_axial);
   shape.dentin = Sweep(dentin, options.rings, options.segments, &shape.dentin_axial);
-
+  // The sweep's axial positions (before the crown scaling below): the modes' falloffs and
+  // sections are functions of them.
+  const std::vector<double> sweep_axial = shape.dentin_axial;
+  // With a carved occlusal table the crown's end is a cusp tip below the cap's pole; scale
+  // the crown axially (enamel and core alike, so the core stays inside) so that the tallest
+  // cusp has the crown length.
   const double C = spec.dims.crown_length;
+  const double tallest = *std::max_element(shape.enamel_axial.begin(), shape.enamel_axial.end());
+  if (tallest != C) {
+    ScaleCrown(C / tallest, &shape.enamel, &shape.enamel_axial);
+    ScaleCrown(C / tallest, &shape.dentin, &shape.dentin_axial);
+  }
+
   const double top = dentin.hi();
   const double amp = options.mode_amplitude;
   // Crown-part falloff shared by the buccal and proximal modes: the cervical enamel is too
@@ -291,7 +451,7 @@ ToothShape MakeTooth(ToothType type, const ToothShapeOptions& options) {
   for (int k = 0; k < 3; ++k) shape.modes[k] = shape.dentin;
   const int segments = options.segments;
   for (int v = 0; v < shape.dentin.num_vertices(); ++v) {
-    const double a = shape.dentin_axial[v];
+    const double a = sweep_axial[v];
     // Buccal: labial translation, easing off toward the tip where the labial enamel is thin.
     const double ease = 1.0 - 0.4 * SmootherStep((a - 0.5 * C) / (top - 0.5 * C));
     shape.modes[kBuccalMode].positions[v].z() += amp * rise(a) * ease;
@@ -300,8 +460,7 @@ ToothShape MakeTooth(ToothType type, const ToothShapeOptions& options) {
     const bool pole = v == 0 || v == shape.dentin.num_vertices() - 1;
     if (!pole) {
       const int j = (v - 1) % segments;
-      const Section q = dentin.At(a);
-      const double cx = SuperellipseUnit(2.0 * M_PI * j / segments, q.n).x();
+      const double cx = dentin.At(a).Unit(2.0 * M_PI * j / segments).x();
       double gx, gz;
       dentin.Caps(a, &gx, &gz);
       shape.modes[kProximalMode].positions[v].x() += amp * rise(a) * cx * gx;

@@ -11,12 +11,28 @@
 // The axial coordinate a = -y runs from -root_length (apex) through 0 (cervical line) to
 // crown_length (incisal edge or cusp tip).
 //
-// Construction. Every surface is a sweep of a superellipse |x/wx|^n + |(z - zc)/wz|^n = 1 along
-// a, with wx, wz, zc and n smooth (monotone cubic) functions of a, and elliptic or superelliptic
-// caps that shrink the section to a point at both ends. The mesh is a grid in
+// Construction. Every surface is a sweep along a of a cross-section made of two superelliptic
+// halves, |x/wx|^n + |(z - zc)/wz|^n = 1, a labial one (z > zc) and a lingual one with their
+// own depth wz and exponent n (>= 2, so they meet with a common tangent at the contact ridge
+// z = zc); wx, the labial and lingual outlines and the exponents are smooth (monotone cubic)
+// functions of a, and caps shrink the section to a point at both ends. The crown's anatomy:
+//   cervical constriction  the crown is wider (contact areas, heights of contour) than its
+//                          cervical line in both views; the root narrows from there;
+//   anterior teeth         a labial face convex mesio-distally and inciso-cervically; the
+//                          lingual outline bulges at the cingulum and is concave above it (the
+//                          lingual fossa); incisors end in a thin, straight incisal edge with
+//                          rounded incisal angles (a short flat cap in z under a longer one in
+//                          x), the canine in a cusp tip (nearly straight cusp ridges);
+//   posterior teeth        cusps on an occlusal table: the cap is carved axially around the
+//                          cusp tips (premolars: buccal and lingual; molars: four), deepest in
+//                          the central fossa on the axis, and the crown is then scaled axially
+//                          so that the tallest (buccal) cusp has the crown length.
+// Rings are spaced evenly in the arc length of the outline (fewer per mm on the root), so the
+// caps (edge, cusp ridges, occlusal table) get rings without adding any. The mesh is a grid in
 // (s, phi) in (0, 1) x [0, 2 pi) plus two pole vertices, so it is closed and consistently
 // oriented by construction; its UVs are (phi / 2 pi, s) without seam duplicates (u jumps from
-// (M-1)/M back to 0 across the seam).
+// (M-1)/M back to 0 across the seam). Every shape is mirror symmetric in x (the jaw relies on
+// it: a tooth of the other side is this one rotated).
 #ifndef IVORY_DATA_TOOTH_GEOMETRY_H_
 #define IVORY_DATA_TOOTH_GEOMETRY_H_
 
@@ -52,7 +68,8 @@ struct ToothDimensions {
   double cervical_md = 0;     // mesio-distal diameter at the cervical line
   double crown_ll = 0;        // labio-(bucco-)lingual diameter of the crown (cervical third)
   double cervical_ll = 0;     // labio-lingual diameter at the cervical line
-  double incisal_enamel = 0;  // enamel over the dentin tip along the axis
+  double incisal_enamel = 0;  // enamel over the dentin tip along the axis (posterior teeth:
+                              // before the occlusal table is carved)
 };
 ToothDimensions WheelerDimensions(ToothType type);
 
@@ -73,8 +90,8 @@ struct ToothShape {
   TriangleMesh enamel;                // outer surface, crown and root, outward normals
   TriangleMesh dentin;                // B0, strictly inside `enamel`
   std::array<TriangleMesh, 3> modes;  // B1..B3: dentin with displaced vertices
-  // Per dentin vertex: its axial coordinate a in B0 (the pole vertices included). Handy for
-  // measuring the enamel thickness profile.
+  // Per dentin vertex: its axial coordinate a = -y in B0 (the pole vertices included). Handy
+  // for measuring the enamel thickness profile.
   std::vector<double> dentin_axial;
   std::vector<double> enamel_axial;  // the same for the enamel vertices
 };

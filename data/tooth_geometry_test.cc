@@ -4,6 +4,8 @@
 
 #include <cmath>
 #include <random>
+#include <utility>
+#include <vector>
 
 #include "data/mesh.h"
 
@@ -36,6 +38,49 @@ double ExtentInBand(const TriangleMesh& mesh, int k, double a0, double a1) {
   return hi - lo;
 }
 
+// Extent along axis k (0: x, 2: z) of the cross-section of `mesh` by the plane a = -y = a0,
+// from the intersections of its edges with that plane; {lo, hi}, or {+inf, -inf} when the
+// plane misses the mesh.
+std::pair<double, double> SliceExtent(const TriangleMesh& mesh, double a0, int k) {
+  double lo = 1e300, hi = -1e300;
+  for (const Eigen::Vector3i& t : mesh.triangles) {
+    for (int e = 0; e < 3; ++e) {
+      const Eigen::Vector3d& p = mesh.positions[t[e]];
+      const Eigen::Vector3d& q = mesh.positions[t[(e + 1) % 3]];
+      const double ap = -p.y() - a0, aq = -q.y() - a0;
+      if ((ap < 0) == (aq < 0)) continue;
+      const double v = p[k] + (q[k] - p[k]) * (ap / (ap - aq));
+      lo = std::min(lo, v);
+      hi = std::max(hi, v);
+    }
+  }
+  return {lo, hi};
+}
+double SliceWidth(const TriangleMesh& mesh, double a0, int k) {
+  const auto [lo, hi] = SliceExtent(mesh, a0, k);
+  return hi - lo;
+}
+
+// The largest z of the cross-section a = a0 of `mesh` on the line x = x0 (the labial outline
+// of that section at x0).
+double LabialOutlineAt(const TriangleMesh& mesh, double a0, double x0) {
+  double best = -1e300;
+  for (const Eigen::Vector3i& t : mesh.triangles) {
+    std::vector<Eigen::Vector3d> cut;  // where the triangle's edges cross the plane
+    for (int e = 0; e < 3; ++e) {
+      const Eigen::Vector3d& p = mesh.positions[t[e]];
+      const Eigen::Vector3d& q = mesh.positions[t[(e + 1) % 3]];
+      const double ap = -p.y() - a0, aq = -q.y() - a0;
+      if ((ap < 0) != (aq < 0)) cut.push_back(p + (q - p) * (ap / (ap - aq)));
+    }
+    if (cut.size() != 2) continue;
+    const Eigen::Vector3d &c0 = cut[0], &c1 = cut[1];
+    if ((c0.x() < x0) == (c1.x() < x0)) continue;
+    best = std::max(best, c0.z() + (c1.z() - c0.z()) * ((x0 - c0.x()) / (c1.x() - c0.x())));
+  }
+  return best;
+}
+
 TEST(ToothGeometryTest, EverySurfaceIsClosedOrientedWithPositiveVolume) {
   for (ToothType type : kAllTypes) {
     SCOPED_TRACE(ToothTypeName(type));
@@ -47,6 +92,10 @@ TEST(ToothGeometryTest, EverySurfaceIsClosedOrientedWithPositiveVolume) {
       EXPECT_TRUE(IsClosedAndConsistentlyOriented(m, &why)) << why;
       EXPECT_GT(SignedVolume(m), 0.0);
     }
+    // The anatomy comes from where the rings go, not from more of them: the default 48 x 48
+    // grid, 2 * rings * segments triangles per surface.
+    EXPECT_EQ(tooth.enamel.num_triangles(), 2 * 48 * 48);
+    EXPECT_EQ(tooth.dentin.num_triangles(), 2 * 48 * 48);
     const double ve = SignedVolume(tooth.enamel), vd = SignedVolume(tooth.dentin);
     EXPECT_GT(vd, 0.0);
     EXPECT_LT(vd, ve);
@@ -215,14 +264,160 @@ TEST(ToothGeometryTest, EveryTypeHasItsWheelerSize) {
             WheelerDimensions(ToothType::kCentralIncisor).crown_ll);
 }
 
+TEST(ToothGeometryTest, CrownNarrowsToTheCervicalLineAsWheelerMeasures) {
+  for (ToothType type : kAllTypes) {
+    SCOPED_TRACE(ToothTypeName(type));
+    const ToothShape t = MakeTooth(type);
+    const ToothDimensions& d = t.dimensions;
+    // Mesio-distal and labio-lingual diameters at the cervical line.
+    EXPECT_NEAR(SliceWidth(t.enamel, 0.0, 0), d.cervical_md, 0.08 * d.cervical_md);
+    EXPECT_NEAR(SliceWidth(t.enamel, 0.0, 2), d.cervical_ll, 0.08 * d.cervical_ll);
+    // The crown is wider than its neck in both views (contact areas, heights of contour), and
+    // the root narrows below the neck.
+    double md = 0.0, ll = 0.0;
+    for (double a = 0.5; a < d.crown_length - 0.5; a += 0.25) {
+      md = std::max(md, SliceWidth(t.enamel, a, 0));
+      ll = std::max(ll, SliceWidth(t.enamel, a, 2));
+    }
+    EXPECT_NEAR(md, d.crown_md, 0.06 * d.crown_md);
+    EXPECT_GT(md - SliceWidth(t.enamel, 0.0, 0), 0.75 * (d.crown_md - d.cervical_md));
+    EXPECT_GT(ll - SliceWidth(t.enamel, 0.0, 2), 0.75 * (d.crown_ll - d.cervical_ll));
+    EXPECT_LT(SliceWidth(t.enamel, -3.0, 0), SliceWidth(t.enamel, 0.0, 0));
+  }
+}
+
+TEST(ToothGeometryTest, IncisorsEndInAThinStraightIncisalEdge) {
+  for (ToothType type : {ToothType::kCentralIncisor, ToothType::kLateralIncisor}) {
+    SCOPED_TRACE(ToothTypeName(type));
+    const ToothShape t = MakeTooth(type);
+    const double C = t.dimensions.crown_length, md = t.dimensions.crown_md;
+    // A quarter millimetre below the edge the crown is still most of its width wide and well
+    // under a millimetre thick: an edge, not a rounded cap.
+    EXPECT_GT(SliceWidth(t.enamel, C - 0.25, 0), 0.6 * md);
+    EXPECT_LT(SliceWidth(t.enamel, C - 0.25, 2), 0.8);
+    // Straight mesio-distally: across the middle 60% of the width the edge stays within
+    // 0.3 mm of the crown length (the highest vertex in every 0.5 mm wide strip).
+    for (double x = -0.3 * md; x < 0.3 * md; x += 0.5) {
+      double top = -1e300;
+      for (const Eigen::Vector3d& p : t.enamel.positions) {
+        if (p.x() >= x && p.x() < x + 0.5) top = std::max(top, -p.y());
+      }
+      EXPECT_GT(top, C - 0.3) << "x " << x;
+    }
+    // The labio-lingual thickness grows away from the edge: thin at 1 mm, a wedge above.
+    EXPECT_LT(SliceWidth(t.enamel, C - 1.0, 2), 1.7);
+    EXPECT_GT(SliceWidth(t.enamel, C - 3.0, 2), SliceWidth(t.enamel, C - 1.0, 2) + 1.0);
+  }
+}
+
+TEST(ToothGeometryTest, AnteriorTeethHaveConvexLabialFaceCingulumAndLingualFossa) {
+  for (ToothType type :
+       {ToothType::kCentralIncisor, ToothType::kLateralIncisor, ToothType::kCanine}) {
+    SCOPED_TRACE(ToothTypeName(type));
+    const ToothShape t = MakeTooth(type);
+    const double C = t.dimensions.crown_length;
+    auto labial = [&](double a) { return SliceExtent(t.enamel, a, 2).second; };
+    auto lingual = [&](double a) { return SliceExtent(t.enamel, a, 2).first; };
+    // The cingulum: the lingual outline bulges beyond the cervical line in the cervical third.
+    double a_cingulum = 0.0, z_cingulum = lingual(0.0);
+    for (double a = 0.1; a < C / 3; a += 0.1) {
+      if (lingual(a) < z_cingulum) z_cingulum = lingual(a), a_cingulum = a;
+    }
+    EXPECT_LT(z_cingulum, lingual(0.0) - 0.3);
+    // From the cingulum to the edge the lingual outline is concave (the lingual fossa): its
+    // middle lies labial of the chord.
+    const double a_edge = C - 0.6, a_mid = 0.5 * (a_cingulum + a_edge);
+    const double chord_lingual = 0.5 * (z_cingulum + lingual(a_edge));
+    EXPECT_GT(lingual(a_mid), chord_lingual + 0.2);
+    // The labial outline is convex inciso-cervically (its middle bulges past the chord from
+    // its cervical height of contour to the edge)...
+    double a_contour = 0.0, z_contour = labial(0.0);
+    for (double a = 0.1; a < C / 3; a += 0.1) {
+      if (labial(a) > z_contour) z_contour = labial(a), a_contour = a;
+    }
+    const double a_mid_labial = 0.5 * (a_contour + a_edge);
+    EXPECT_GT(labial(a_mid_labial), 0.5 * (z_contour + labial(a_edge)) + 0.1);
+    // ... and mesio-distally: in the middle third, the labial face half way to the sides lies
+    // lingual of its middle and labial of the sides' contact ridge.
+    const double a_face = 0.5 * C;
+    const double x_side = SliceExtent(t.enamel, a_face, 0).second;
+    const double z_centre = LabialOutlineAt(t.enamel, a_face, 0.0);
+    const double z_half = LabialOutlineAt(t.enamel, a_face, 0.5 * x_side);
+    EXPECT_GT(z_centre, z_half + 0.1);
+    EXPECT_GT(z_half, 0.5 * (labial(a_face) + lingual(a_face)));
+  }
+}
+
+TEST(ToothGeometryTest, CanineEndsInACuspTipWithStraightRidges) {
+  const ToothShape t = MakeTooth(ToothType::kCanine);
+  const double C = t.dimensions.crown_length;
+  // The mesial and distal cusp ridges: the width grows about linearly with the distance
+  // below the tip (a rounded cap would be much wider near the tip for its width further up).
+  const double w2 = SliceWidth(t.enamel, C - 2.0, 0);
+  for (double depth : {0.5, 1.0, 1.5}) {
+    SCOPED_TRACE(depth);
+    const double w = SliceWidth(t.enamel, C - depth, 0);
+    EXPECT_GT(w, 0.75 * w2 * depth / 2.0);
+    EXPECT_LT(w, 1.35 * w2 * depth / 2.0);
+  }
+  // The ridges slope 20-40 degrees from the mesio-distal line, as a canine's do.
+  const double slope_deg = std::atan(2.0 / (0.5 * w2)) * 180.0 / M_PI;
+  EXPECT_GT(slope_deg, 20.0);
+  EXPECT_LT(slope_deg, 50.0);
+}
+
+TEST(ToothGeometryTest, PosteriorTeethHaveCuspsAroundAnOcclusalFossa) {
+  for (ToothType type : {ToothType::kFirstPremolar, ToothType::kSecondPremolar,
+                         ToothType::kFirstMolar, ToothType::kSecondMolar}) {
+    SCOPED_TRACE(ToothTypeName(type));
+    const ToothShape t = MakeTooth(type);
+    const double C = t.dimensions.crown_length;
+    const bool molar = type == ToothType::kFirstMolar || type == ToothType::kSecondMolar;
+    // The central fossa (the pole, on the axis) lies well below the cusp tips.
+    const Eigen::Vector3d fossa = t.enamel.positions.back();
+    EXPECT_LT(-fossa.y(), C - 0.8);
+    EXPECT_GT(-fossa.y(), C - 2.0);
+    // The tallest point of each cusp's quadrant (premolars: buccal and lingual halves; molars:
+    // the four quadrants) rises well above the fossa; the buccal cusps are the tallest.
+    double tip[2][2] = {{-1e300, -1e300}, {-1e300, -1e300}};  // [buccal][mesial]
+    for (const Eigen::Vector3d& p : t.enamel.positions) {
+      const int buccal = p.z() > fossa.z() ? 1 : 0, mesial = p.x() > 0 ? 1 : 0;
+      tip[buccal][mesial] = std::max(tip[buccal][mesial], -p.y());
+    }
+    for (int b = 0; b < 2; ++b) {
+      for (int m = 0; m < 2; ++m) EXPECT_GT(tip[b][m], -fossa.y() + (b ? 0.8 : 0.5));
+    }
+    EXPECT_NEAR(std::max(tip[1][0], tip[1][1]), C, 1e-9);
+    EXPECT_LT(std::max(tip[0][0], tip[0][1]), C - 0.05);
+    // Molars: the buccal groove between the two buccal cusps, half way out, is lower than
+    // both cusps.
+    if (molar) {
+      const double half_z = fossa.z() + 0.5 * SliceExtent(t.enamel, C - 2.0, 2).second;
+      double groove = -1e300;
+      for (const Eigen::Vector3d& p : t.enamel.positions) {
+        if (std::abs(p.x()) < 0.4 && std::abs(p.z() - half_z) < 0.6) {
+          groove = std::max(groove, -p.y());
+        }
+      }
+      EXPECT_LT(groove, tip[1][0] - 0.3);
+    }
+  }
+}
+
 TEST(ToothGeometryTest, MeshIsMirrorSymmetricInX) {
   // Needed by the jaw: a tooth of the other side is the mirror image of this one.
-  const ToothShape t = MakeTooth(ToothType::kCanine);
-  for (const Eigen::Vector3d& p : t.enamel.positions) {
-    const Eigen::Vector3d m(-p.x(), p.y(), p.z());
-    double best = 1e300;
-    for (const Eigen::Vector3d& q : t.enamel.positions) best = std::min(best, (q - m).norm());
-    EXPECT_LT(best, 1e-9);
+  // Every type (the cusps of the posterior teeth too).
+  for (ToothType type : kAllTypes) {
+    SCOPED_TRACE(ToothTypeName(type));
+    const ToothShape t = MakeTooth(type);
+    double worst = 0.0;
+    for (const Eigen::Vector3d& p : t.enamel.positions) {
+      const Eigen::Vector3d m(-p.x(), p.y(), p.z());
+      double best = 1e300;
+      for (const Eigen::Vector3d& q : t.enamel.positions) best = std::min(best, (q - m).norm());
+      worst = std::max(worst, best);
+    }
+    EXPECT_LT(worst, 1e-9);
   }
 }
 
