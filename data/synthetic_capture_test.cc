@@ -3,6 +3,7 @@
 #include <gtest/gtest.h>
 
 #include <Eigen/Geometry>
+#include <algorithm>
 #include <cmath>
 #include <filesystem>
 #include <set>
@@ -423,9 +424,17 @@ TEST(SyntheticCaptureTest, JawTeethPlacedWithoutOverlapAndWrappedByGums) {
       EXPECT_TRUE(IsInside(gums, p)) << t.name << " root vertex " << v << " outside the gums";
     }
     EXPECT_GT(checked, 100);
-    // ... while the crown sticks out: its tip (the last pole vertex) and its labial face.
+    // ... while the crown sticks out: its tip (the lowest vertex; the last pole vertex on the
+    // anterior teeth, a cusp beside the central fossa on the posterior ones) and its labial face.
+    const auto lowest = std::min_element(
+        t.enamel_mesh.positions.begin(), t.enamel_mesh.positions.end(),
+        [](const Eigen::Vector3d& p, const Eigen::Vector3d& q) { return p.y() < q.y(); });
+    EXPECT_FALSE(IsInside(gums, *lowest));
     EXPECT_FALSE(IsInside(gums, t.enamel_mesh.positions.back()));
-    EXPECT_NEAR(t.enamel_mesh.positions.back().y(), ymin, 1e-9);
+    if (type == ToothType::kCentralIncisor || type == ToothType::kLateralIncisor ||
+        type == ToothType::kCanine) {
+      EXPECT_NEAR(t.enamel_mesh.positions.back().y(), ymin, 1e-9);
+    }
     int crown_checked = 0;
     for (int v = 0; v < t.enamel_mesh.num_vertices(); v += 13) {
       const Eigen::Vector3d& p = t.enamel_mesh.positions[v];
