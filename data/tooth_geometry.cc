@@ -69,12 +69,11 @@ struct ToothSpec {
   double dentin_top_cap = 1.4;
 };
 
-// Knots of the form {a, v} scaled in v.
-Knots Scaled(Knots knots, double k) {
-  for (auto& p : knots) p.second *= k;
+// The knots {a, -v} of knots {a, v} (a lingual outline mirroring a labial one).
+Knots Negated(Knots knots) {
+  for (auto& p : knots) p.second = -p.second;
   return knots;
 }
-Knots Negated(Knots knots) { return Scaled(std::move(knots), -1.0); }
 
 ToothSpec Spec(ToothType type) {
   ToothSpec s;
