@@ -1,27 +1,76 @@
 #!/usr/bin/env bash
-# The main job, end to end: build, synthesise a capture with known ground truth (one incisor,
-# 3 cameras x 14 lights), fit it with ivory_solve from the literature start, holding out five
-# lights, and print recovered vs true parameters and the held-out error. About 5 minutes on
-# 2 cores after the build. Output in ${DEMO_DIR:-demo-out}.
+# The main job, end to end, in under 10 minutes on 2 cores after the build: synthesise a capture
+# with known ground truth (one incisor, 3 cameras x 8 lights, 128x96), fit it with ivory_solve's
+# default optimiser (Gauss–Newton) from a start 80 % off in extinction and in 1 - albedo,
+# holding out two lights, check that the extinctions and albedos ended closer to the truth than
+# they started (and say so), write report.html, and render the fit with ivory and, when Blender
+# is installed, with Cycles. Output in ${DEMO_DIR:-demo-out}.
 set -euo pipefail
 cd "$(dirname "$0")/.."
 scripts/install-deps.sh
-scripts/build.sh
+scripts/build.sh > /dev/null
 build_dir=${BUILD_DIR:-build}
 out=${DEMO_DIR:-demo-out}
+iterations=${DEMO_ITERATIONS:-20}
 mkdir -p "$out"
+start_time=$(date +%s)
 
+# ---- 1. The capture. seed 3 is the demo's since it used Adam; it was not chosen by the fit.
 if [ ! -f "$out/capture/truth.json" ]; then
-  "$build_dir/data/ivory_synth" --out="$out/capture" --teeth=1 --cameras=3 --lights=14 \
-    --width=64 --height=48 --spp=64 --seed=3
+  echo "demo: synthesising the capture (24 photos, 128x96, 64 spp) ..."
+  "$build_dir/data/ivory_synth" --out="$out/capture" --teeth=1 --cameras=3 --lights=8 \
+    --width=128 --height=96 --spp=64 --seed=3 --start_offset=${DEMO_START_OFFSET:-0.8}
 fi
-# Fit enamel, dentin and the surface layer at half resolution; lights L09..L13 of every camera
-# are never seen by the fit (held-out error every 10 iterations).
+
+# ---- 2. The fit: enamel and dentin extinction and albedo and the surface absorption (the truth
+# has a stain layer the start lacks), at half resolution; lights L06 and L07 of every camera are
+# never seen by the fit (held-out loss every 4 iterations). The comparison images are 64x48
+# fits shown 4x (256 px per panel).
+echo "demo: fitting ($iterations Gauss-Newton iterations) ..."
 "$build_dir/solver/ivory_solve" --scene="$out/capture/scene.json" --out="$out/fit" \
-  --optimizer=adam --iterations=${DEMO_ITERATIONS:-150} --spp=8 --downsample=2 \
-  --fit=enamel,dentin,surface --holdout=light:L09,light:L10,light:L11,light:L12,light:L13 \
-  --holdout_every=10 --learning_rate=0.03 --lr_decay=0.985
-# Render the fit from the centre camera under a held-out light, with highlights.
+  --iterations="$iterations" --downsample=2 --fit=enamel,dentin,surface \
+  --holdout=light:L06,light:L07 --holdout_every=4 --hessian_spp=16 | tee "$out/fit.txt"
+
+# ---- 3. Did the fit move towards the truth? The per-group table on stdout has each group's
+# median error at the start and at the end.
+verdict=0
+echo
+echo "demo: median error per group against the truth (relative; start -> end):"
+for group in enamel.sigma_t enamel.albedo dentin.sigma_t dentin.albedo; do
+  line=$(awk -v g="$group" '$1 == g && NF == 5 {print $3, $4}' "$out/fit.txt")
+  if [ -z "$line" ]; then
+    echo "  $group: not in the fit report" >&2
+    verdict=1
+    continue
+  fi
+  read -r start end <<< "$line"
+  if awk -v s="$start" -v e="$end" 'BEGIN {exit !(e < s)}'; then
+    echo "  $group: $start -> $end  closer to the truth"
+  else
+    echo "  $group: $start -> $end  NOT closer to the truth"
+    verdict=1
+  fi
+done
+if [ "$verdict" -eq 0 ]; then
+  echo "demo: every extinction and albedo group ended closer to the truth than it started"
+else
+  echo "demo: some groups did not end closer to the truth (see above and $out/fit/report.html)"
+fi
+
+# ---- 4. The fit re-rendered under a held-out light, with highlights, by ivory and by Cycles.
 "$build_dir/render/ivory_render" --scene="$out/fit/fit.json" --out="$out/renders" \
-  --images=center:L11 --spp=64 --beauty
-echo "demo: see $out/fit/convergence.png, $out/fit/compare/*.png and $out/renders/"
+  --images=center:L07 --spp=256 --beauty 2> /dev/null
+echo "demo: ivory's render of the fit: $out/renders/center_L07.png"
+if command -v blender > /dev/null; then
+  "$build_dir/data/ivory_export" --scene="$out/fit/fit.json" --format=blender \
+    --out="$out/blender" > /dev/null
+  (cd "$out/blender" && blender -b --factory-startup --python scene_cycles.py -- --spp=256 \
+    --images=center:L07 --out=renders --save_blend=fit.blend > cycles.log 2>&1) &&
+    echo "demo: Cycles' render of the fit: $out/blender/renders/center_L07.exr (scene:" \
+      "$out/blender/fit.blend)" ||
+    echo "demo: the Blender render failed, see $out/blender/cycles.log"
+else
+  echo "demo: Blender is not installed (scripts/install-deps.sh installs it): no Cycles render"
+fi
+echo "demo: done in $(( $(date +%s) - start_time )) s; open $out/fit/report.html"
+exit "$verdict"
