@@ -16,22 +16,8 @@ namespace ivory {
 namespace {
 
 using testing::LookAtCamera;
-using testing::MakeMedium;
-using testing::MakeSphereTooth;
 
-Scene SphereToothScene() {
-  Scene scene;
-  scene.render.spp = 4;
-  scene.cameras.push_back(LookAtCamera("c", {0, 0, 60}, 24, 16, 120));
-  PointLight light;
-  light.name = "L";
-  light.position = {20, -30, 80};
-  light.intensity = Rgb::Constant(1e4);
-  scene.lights.push_back(light);
-  scene.teeth.push_back(MakeSphereTooth(4, 2, MakeMedium(Rgb(1.0, 1.2, 1.5), Rgb(0.99, 0.98, 0.97)),
-                                        MakeMedium(Rgb(3, 3.5, 4), Rgb(0.95, 0.9, 0.8))));
-  return scene;
-}
+Scene SphereToothScene() { return testing::LitSphereToothScene(); }
 
 TEST(RenderSmokeTest, SameImageForOneAndTwoThreadsDifferentForAnotherSeed) {
   const Scene scene = SphereToothScene();

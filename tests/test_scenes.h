@@ -128,6 +128,23 @@ inline Tooth MakeSphereTooth(double re, double rd, const Medium& enamel, const M
   return t;
 }
 
+// The smoke scene: a two-region sphere tooth (enamel r 4, dentin r 2) seen from 60 mm by a 24x16
+// camera, one point light above and to the side, 4 spp.
+inline Scene LitSphereToothScene(int subdivisions = 3) {
+  Scene scene;
+  scene.render.spp = 4;
+  scene.cameras.push_back(LookAtCamera("c", {0, 0, 60}, 24, 16, 120));
+  PointLight light;
+  light.name = "L";
+  light.position = {20, -30, 80};
+  light.intensity = Rgb::Constant(1e4);
+  scene.lights.push_back(light);
+  scene.teeth.push_back(MakeSphereTooth(4, 2, MakeMedium(Rgb(1.0, 1.2, 1.5), Rgb(0.99, 0.98, 0.97)),
+                                        MakeMedium(Rgb(3, 3.5, 4), Rgb(0.95, 0.9, 0.8)),
+                                        subdivisions));
+  return scene;
+}
+
 // Three dentin modes: `dentin` stretched by a factor 1 + amount about `centre` along z (buccal),
 // x and y.
 inline std::vector<TriangleMesh> StretchModes(
