@@ -24,6 +24,13 @@ DEFINE_int32(max_depth, -1, "Scattering vertices per path (-1: the scene's rende
 DEFINE_string(images, "all",
               "Which photos: 'all' (every entry of the scene's images, or every camera x light "
               "when it has none) or a comma-separated list CAMERA:LIGHT,...");
+DEFINE_int32(roulette_depth, 5,
+             "Russian roulette from this many scattering vertices on (survival probability: the "
+             "path weight's largest channel, at most 1). Larger: fewer early terminations, more "
+             "time per path.");
+DEFINE_bool(stratify, true,
+            "Stratify the first random numbers of each path over the pixel's samples (a padded "
+            "scrambled Sobol net); false: independent numbers. Unbiased either way.");
 DEFINE_bool(beauty, false, "Beauty pass: GGX highlights in place of the mirror reflection.");
 DEFINE_double(roughness, 0.12, "GGX alpha of the beauty pass's reflection lobe.");
 DEFINE_double(exposure, 1.0, "Scale applied to the PNG previews (not to the EXR).");
@@ -76,6 +83,10 @@ int Main() {
     std::fprintf(stderr, "ivory_render: --spp and --threads must be >= 0, --roughness in (0, 1]\n");
     return kExitBadInput;
   }
+  if (FLAGS_roulette_depth < 0) {
+    std::fprintf(stderr, "ivory_render: --roulette_depth=%d must be >= 0\n", FLAGS_roulette_depth);
+    return kExitBadInput;
+  }
   std::string error;
   Scene scene;
   SceneLoadOptions load;
@@ -104,6 +115,8 @@ int Main() {
   options.seed = FLAGS_seed;
   options.threads = FLAGS_threads;
   options.max_depth = FLAGS_max_depth;
+  options.roulette_depth = FLAGS_roulette_depth;
+  options.stratified = FLAGS_stratify;
   options.beauty = FLAGS_beauty;
   options.beauty_roughness = FLAGS_roughness;
   for (size_t i = 0; i < pairs.size(); ++i) {

@@ -24,6 +24,9 @@ struct RenderOptions {
   // highlight and the Fresnel terms; false: the facets' geometric normals, as the other passes.
   bool beauty_smooth_normals = true;
   int roulette_depth = 5;  // Russian roulette from this many scattering vertices on
+  // The first numbers of each path stratified over the pixel's samples (PathSampler); false:
+  // every number independent (the estimator is unbiased either way).
+  bool stratified = true;
   // Fixed-proposal sampling (ARCHITECTURE.md §7, for derivative tests): free flights from one
   // constant proposal extinction in every medium, isotropic directions, boundary branches with
   // probability 1/2, no Russian roulette. With a fixed seed the estimate is then a smooth

@@ -821,7 +821,7 @@ Rgb VolumePathTracer::TracePixel(const PinholeCamera& pinhole, const PointLight&
                                  const ParameterLayout* layout, AlbedoPowerTally* tally) const {
   Rgb sum = Rgb::Zero();
   for (int s = 0; s < options.spp; ++s) {
-    PathSampler sampler(options.seed, pass, key, s);
+    PathSampler sampler(options.seed, pass, key, s, options.stratified ? options.spp : 0);
     const double px = x + sampler.Next(), py = y + sampler.Next();  // box filter
     sum += TracePath(pinhole.center(), pinhole.Direction(px, py), light, options, &sampler, rays,
                      sink, layout, tally);

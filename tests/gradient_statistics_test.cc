@@ -137,6 +137,7 @@ std::vector<std::vector<double>> AnalyticGradients(
   const int n = camera.width * camera.height;
   const std::vector<Rgb> adjoint(n, Rgb::Constant(1.0 / (3.0 * n)));
   RenderOptions options;
+  options.stratified = false;  // independent numbers: see MeasureRenders
   options.spp = spp;
   options.max_depth = kMaxDepth;
   std::vector<std::vector<double>> gradients;
@@ -161,6 +162,7 @@ DerivativeCheck CheckDerivative(const DerivativeCase& c,
 
   const std::vector<double> x0 = PackParameters(*scene, layout);
   RenderOptions options;
+  options.stratified = false;  // independent numbers: see MeasureRenders
   options.spp = c.spp;
   options.max_depth = kMaxDepth;
   options.fixed_proposal = c.fixed_proposal;
@@ -346,6 +348,7 @@ TEST(GradientStatisticsTest, SharedSamplesBiasTheGradientIndependentSeedsDoNot) 
   {
     VolumePathTracer tracer(scene);
     RenderOptions options;
+    options.stratified = false;  // independent numbers: see MeasureRenders
     options.spp = kReferenceSpp;
     options.max_depth = kMaxDepth;
     options.seed = 777;
@@ -383,6 +386,7 @@ TEST(GradientStatisticsTest, SharedSamplesBiasTheGradientIndependentSeedsDoNot) 
   // Per pixel-channel samples of (C, ∂C/∂x) from the same paths, over seeds not used above.
   VolumePathTracer tracer(independent.scene());
   RenderOptions render;
+  render.stratified = false;  // independent numbers: see MeasureRenders
   render.spp = kSpp;
   render.max_depth = kMaxDepth;
   GradientPassOptions reuse;
@@ -460,6 +464,7 @@ TEST(GradientStatisticsTest, GradientAndJacobianAreThreadCountInvariantAndAgree)
     adjoint[p] = Rgb(1 + (p % 7), 2 + (p % 5), 3 + (p % 3)) / (3.0 * n);
   }
   RenderOptions options;
+  options.stratified = false;  // independent numbers: see MeasureRenders
   options.spp = 2;
   options.max_depth = kMaxDepth;
   options.seed = 3;

@@ -90,6 +90,7 @@ TEST(RenderAnalyticTest, AbsorbingToothBeforeLambertianBackdropMatchesFresnelBra
   auto renderer = Renderer::Create(scene, &error);
   ASSERT_TRUE(renderer) << error;
   RenderOptions options;
+  options.stratified = false;  // independent numbers: see MeasureRenders
   options.spp = kSpp;
   options.max_depth = 1;
   const RenderStatistics stats = MeasureRenders(
@@ -224,6 +225,7 @@ TEST(RenderAnalyticTest, SingleScatteringInThinToothMatchesLineIntegral) {
   auto renderer = Renderer::Create(scene, &error);
   ASSERT_TRUE(renderer) << error;
   RenderOptions options;
+  options.stratified = false;  // independent numbers: see MeasureRenders
   options.spp = kSpp;
   options.max_depth = 1;
   const RenderStatistics stats = MeasureRenders(
@@ -272,6 +274,7 @@ TEST(RenderAnalyticTest, BeautyRenderIsBitIdenticalForOneAndTwoThreads) {
   auto renderer = Renderer::Create(scene, &error);
   ASSERT_TRUE(renderer) << error;
   RenderOptions options;
+  options.stratified = false;  // independent numbers: see MeasureRenders
   options.spp = 4;
   options.max_depth = 16;
   options.beauty = true;

@@ -256,6 +256,7 @@ ReferenceComparison RenderAgainstReference(const Scene& scene, const Scene& refe
   EXPECT_TRUE(renderer) << error;
   if (!renderer) return {};
   RenderOptions options;
+  options.stratified = false;  // independent numbers: see MeasureRenders
   options.spp = kSpp;
   options.max_depth = 1;
   const RenderStatistics stats = MeasureRenders(

@@ -519,6 +519,14 @@ struct RenderStatistics {
   std::vector<double> mean, standard_error;
 };
 
+// The estimator tests that take their standard errors from the spread of a few dozen renders
+// render with independent numbers (RenderOptions::stratified = false). Such an SE is valid for
+// any unbiased estimator but guards a cell only when its renders' spread covers what they may
+// all have missed: a rare large contribution (a sliver of the pixel beside a silhouette, a rare
+// branch). Stratified pixel samples shrink the smooth part of the spread by orders of magnitude
+// (a 32-point scrambled net) and leave such a miss unguarded. The stratified sampler is tested
+// on its own (render/path_sampler_test.cc) and against these independent renders
+// (tests/stratified_sampling_test.cc).
 inline RenderStatistics MeasureRenders(const std::function<Image(uint64_t seed)>& render,
                                        int renders, uint64_t first_seed) {
   RenderStatistics s;
