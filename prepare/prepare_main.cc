@@ -1,0 +1,261 @@
+// ivory_prepare: a tooth of an ivory scene from segmented micro-CT / CBCT solids (issue 17).
+// Writes DIR/meshes/NAME_enamel.obj (the outer surface), NAME_dentin.obj (the core), the three
+// dentin modes, DIR/tooth.json (one teeth[] entry of ivory.scene/1, ready to paste), and
+// DIR/prepare_report.json (what was changed, measured); --into merges the tooth into a scene.
+#include <gflags/gflags.h>
+#include <glog/logging.h>
+
+#include <cstdio>
+#include <filesystem>
+#include <string>
+
+#include "data/file_util.h"
+#include "data/json_reader.h"
+#include "data/scene.h"
+#include "model/literature.h"
+#include "prepare/dentin_modes.h"
+#include "prepare/tooth_from_solids.h"
+
+DEFINE_string(enamel_solid, "", "The enamel solid (.stl, .ply or .obj), closed, mm.");
+DEFINE_string(dentin_solid, "",
+              "The dentin solid, sharing the dentin-enamel junction's vertices with the enamel "
+              "solid; an inner shell (the pulp cavity) is filled.");
+DEFINE_string(pulp_solid, "", "Optional: the pulp solid (checked to lie in the dentin; filled).");
+DEFINE_string(out, "", "Output folder (created).");
+DEFINE_string(name, "11", "The tooth's name in the scene (FDI number, e.g. 11).");
+DEFINE_string(tooth_type, "incisor", "incisor, canine, premolar or molar.");
+DEFINE_double(clearance, 0.05, "Least distance of the dentin to the outer surface, mm.");
+DEFINE_double(scale, 1.0, "Scale applied to the solids (1000: they are in metres).");
+DEFINE_double(weld_tolerance, 1e-5, "Junction vertices closer than this are one vertex, mm.");
+DEFINE_bool(modes, true, "Write the three dentin modes (buccal, proximal, occlusal).");
+DEFINE_double(mode_distance, 0.3, "How far a mode weight of 1 moves the dentin's crown, mm.");
+DEFINE_string(into, "",
+              "Optional scene.json: writes DIR/scene.json, that scene with this tooth added (or "
+              "replacing the tooth of the same name), its relative paths rebased to DIR.");
+
+namespace ivory {
+namespace {
+
+int Fail(const std::string& message, int code = 2) {
+  std::fprintf(stderr, "ivory_prepare: %s\n", message.c_str());
+  return code;
+}
+
+std::string Rebase(const std::string& file, const std::string& from_dir,
+                   const std::string& to_dir) {
+  if (file.empty() || std::filesystem::path(file).is_absolute()) return file;
+  const std::filesystem::path absolute =
+      std::filesystem::absolute(ResolvePath(from_dir, file)).lexically_normal();
+  return absolute.lexically_relative(std::filesystem::absolute(to_dir).lexically_normal()).string();
+}
+
+// The scene at `path` with its relative file names valid from `dir`.
+bool LoadRebased(const std::string& path, const std::string& dir, Scene* scene,
+                 std::string* error) {
+  SceneLoadOptions o;
+  o.load_meshes = false;
+  o.load_photos = false;
+  if (!LoadScene(path, o, scene, error)) return false;
+  auto re = [&](std::string* f) { *f = Rebase(*f, scene->base_dir, dir); };
+  for (Tooth& t : scene->teeth) {
+    re(&t.enamel_mesh_file);
+    re(&t.dentin_mesh_file);
+    for (std::string& m : t.dentin_mode_files) re(&m);
+    re(&t.surface.texture_file);
+  }
+  for (Gums& g : scene->gums) {
+    re(&g.mesh_file);
+    re(&g.surface.texture_file);
+  }
+  for (DiffuseObject& d : scene->diffuse) re(&d.mesh_file);
+  for (Photo& p : scene->images) {
+    re(&p.file);
+    re(&p.mask_file);
+  }
+  scene->base_dir = dir;
+  return true;
+}
+
+Json ReportJson(const PrepareReport& r, const PrepareOptions& o, const ModeReport* modes) {
+  Json j = Json::object();
+  j["clearance_mm"] = o.clearance_mm;
+  j["scale"] = o.scale;
+  j["enamel_triangles"] = r.enamel_triangles;
+  j["dentin_triangles"] = r.dentin_triangles;
+  j["junction_face_pairs_removed"] = r.junction_face_pairs;
+  j["dentin_inner_shells_filled"] = r.dentin_inner_shells;
+  j["pulp_volume_filled_mm3"] = r.pulp_volume_mm3;
+  j["dentin_solid_volume_mm3"] = r.dentin_solid_volume_mm3;
+  j["dentin_filled_volume_mm3"] = r.dentin_filled_volume_mm3;
+  j["dentin_core_volume_mm3"] = r.dentin_core_volume_mm3;
+  j["dentin_volume_change_by_clearance_mm3"] =
+      r.dentin_core_volume_mm3 - r.dentin_filled_volume_mm3;
+  j["dentin_area_mm2"] = r.dentin_area_mm2;
+  j["moved_area_mm2"] = r.moved_area_mm2;
+  j["dentin_vertices"] = r.dentin_vertices;
+  j["vertices_moved"] = r.vertices_moved;
+  j["max_displacement_mm"] = r.max_displacement_mm;
+  j["mean_displacement_mm"] = r.mean_displacement_mm;
+  j["min_enamel_thickness_before_mm"] = r.min_thickness_before_mm;
+  j["min_enamel_thickness_after_mm"] = r.min_thickness_after_mm;
+  j["max_enamel_thickness_increase_mm"] = r.max_thickness_increase_mm;
+  j["passes"] = r.iterations;
+  if (modes != nullptr) {
+    Json m = Json::object();
+    m["distance_mm"] = modes->distance_mm;
+    m["max_displacement_mm"] =
+        Json::array({modes->max_displacement_mm[0], modes->max_displacement_mm[1],
+                     modes->max_displacement_mm[2]});
+    m["admissible_weight_box"] = Json::array({-modes->weight_bound, modes->weight_bound});
+    m["long_axis"] =
+        Json::array({modes->frame.axial.x(), modes->frame.axial.y(), modes->frame.axial.z()});
+    j["dentin_modes"] = std::move(m);
+  }
+  return j;
+}
+
+int Main() {
+  if (FLAGS_enamel_solid.empty()) return Fail("--enamel_solid is required");
+  if (FLAGS_dentin_solid.empty()) return Fail("--dentin_solid is required");
+  if (FLAGS_out.empty()) return Fail("--out is required");
+  if (FLAGS_name.empty()) return Fail("--name must not be empty");
+  if (FLAGS_tooth_type != "incisor" && FLAGS_tooth_type != "canine" &&
+      FLAGS_tooth_type != "premolar" && FLAGS_tooth_type != "molar") {
+    return Fail("--tooth_type=" + FLAGS_tooth_type +
+                ": expected incisor, canine, premolar or molar");
+  }
+  if (!(FLAGS_mode_distance > 0)) {
+    return Fail("--mode_distance=" + std::to_string(FLAGS_mode_distance) + ": must be > 0 mm");
+  }
+  if (!(FLAGS_weld_tolerance >= 0)) {
+    return Fail("--weld_tolerance=" + std::to_string(FLAGS_weld_tolerance) + ": must be >= 0");
+  }
+  PrepareOptions options;
+  options.clearance_mm = FLAGS_clearance;
+  options.scale = FLAGS_scale;
+  options.weld_tolerance_mm = FLAGS_weld_tolerance;
+
+  std::string error;
+  PreparedTooth prepared;
+  if (!PrepareToothFromSolids(FLAGS_enamel_solid, FLAGS_dentin_solid, FLAGS_pulp_solid, options,
+                              &prepared, &error)) {
+    return Fail(error);
+  }
+  // The scene loader's own nesting test, before anything is written.
+  if (!IsNestedInside(prepared.core, prepared.outer, &error)) {
+    return Fail("the prepared dentin is not inside the outer surface: " + error, 1);
+  }
+  Tooth tooth;
+  tooth.name = FLAGS_name;
+  tooth.enamel_mesh_file = "meshes/" + FLAGS_name + "_enamel.obj";
+  tooth.dentin_mesh_file = "meshes/" + FLAGS_name + "_dentin.obj";
+  tooth.enamel = LiteratureEnamel();
+  tooth.dentin = LiteratureDentin();
+  tooth.surface.eta = kEnamelEta;
+  tooth.surface.absorption = Rgb::Ones();
+  tooth.enamel_mesh = prepared.outer;
+  tooth.dentin_mesh = prepared.core;
+  ModeReport mode_report;
+  if (FLAGS_modes) {
+    DentinModeOptions mo;
+    mo.distance_mm = FLAGS_mode_distance;
+    mo.clearance_mm = FLAGS_clearance;
+    mo.crown_wider_mesiodistally = FLAGS_tooth_type == "incisor";
+    std::array<TriangleMesh, 3> modes;
+    if (!MakeDentinModes(prepared.outer, prepared.core, mo, &modes, &mode_report, &error)) {
+      return Fail(FLAGS_dentin_solid + ": dentin modes: " + error);
+    }
+    static const char* kModeNames[3] = {"buccal", "proximal", "occlusal"};
+    for (int k = 0; k < 3; ++k) {
+      tooth.dentin_mode_files.push_back("meshes/" + FLAGS_name + "_dentin_" + kModeNames[k] +
+                                        ".obj");
+      tooth.dentin_modes.push_back(modes[k]);
+    }
+  }
+
+  const std::string& dir = FLAGS_out;
+  if (!MakeDirectories(dir + "/meshes", &error)) return Fail(error, 1);
+  if (!WriteObj(ResolvePath(dir, tooth.enamel_mesh_file), tooth.enamel_mesh, &error) ||
+      !WriteObj(ResolvePath(dir, tooth.dentin_mesh_file), tooth.dentin_mesh, &error)) {
+    return Fail(error, 1);
+  }
+  for (size_t k = 0; k < tooth.dentin_modes.size(); ++k) {
+    if (!WriteObj(ResolvePath(dir, tooth.dentin_mode_files[k]), tooth.dentin_modes[k], &error)) {
+      return Fail(error, 1);
+    }
+  }
+  Scene single;
+  single.teeth.push_back(tooth);
+  const Json entry = Json::parse(SceneToJson(single))["teeth"][0];
+  // The validator on the files as written: the scene a user pastes this entry into loads.
+  Scene check;
+  SceneLoadOptions load;
+  load.load_photos = false;
+  if (!ParseScene(SceneToJson(single), dir + "/tooth.json", dir, load, &check, &error)) {
+    return Fail("the prepared tooth fails the scene validator: " + error, 1);
+  }
+  const Json report = ReportJson(prepared.report, options, FLAGS_modes ? &mode_report : nullptr);
+  if (!WriteFileAtomic(dir + "/tooth.json", entry.dump(2) + "\n", &error) ||
+      !WriteFileAtomic(dir + "/prepare_report.json", report.dump(2) + "\n", &error)) {
+    return Fail(error, 1);
+  }
+  if (!FLAGS_into.empty()) {
+    Scene merged;
+    if (!LoadRebased(FLAGS_into, dir, &merged, &error)) return Fail(error);
+    bool replaced = false;
+    for (Tooth& t : merged.teeth) {
+      if (t.name == tooth.name) {
+        t = tooth;
+        replaced = true;
+      }
+    }
+    if (!replaced) merged.teeth.push_back(tooth);
+    Scene validated;
+    if (!ParseScene(SceneToJson(merged), dir + "/scene.json", dir, load, &validated, &error)) {
+      return Fail("the merged scene fails the scene validator: " + error);
+    }
+    if (!WriteScene(dir + "/scene.json", merged, &error)) return Fail(error, 1);
+    std::fprintf(stderr, "ivory_prepare: %s tooth %s in %s: wrote %s/scene.json\n",
+                 replaced ? "replaced" : "added", tooth.name.c_str(), FLAGS_into.c_str(),
+                 dir.c_str());
+  }
+  const PrepareReport& r = prepared.report;
+  std::fprintf(stderr,
+               "ivory_prepare: outer surface %d triangles (%d junction face pairs removed), "
+               "dentin core %d triangles; %d of %d dentin vertices moved (max %.4f mm, mean "
+               "%.4f mm) for a clearance of %.4g mm: least enamel thickness %.4f -> %.4f mm, "
+               "largest increase %.4f mm; dentin volume %.3f -> %.3f mm^3 (%+.3f, %.2f%%; pulp "
+               "filled %.3f mm^3)\n",
+               prepared.outer.num_triangles(), r.junction_face_pairs, prepared.core.num_triangles(),
+               r.vertices_moved, r.dentin_vertices, r.max_displacement_mm, r.mean_displacement_mm,
+               options.clearance_mm, r.min_thickness_before_mm, r.min_thickness_after_mm,
+               r.max_thickness_increase_mm, r.dentin_filled_volume_mm3, r.dentin_core_volume_mm3,
+               r.dentin_core_volume_mm3 - r.dentin_filled_volume_mm3,
+               100 * (r.dentin_core_volume_mm3 / r.dentin_filled_volume_mm3 - 1),
+               r.pulp_volume_mm3);
+  if (FLAGS_modes) {
+    std::fprintf(stderr,
+                 "ivory_prepare: dentin modes: weight 1 moves the crown by %.3f / %.3f / %.3f mm "
+                 "(buccal / proximal / occlusal); the validator accepts every corner of "
+                 "[-%g, %g]^3\n",
+                 mode_report.max_displacement_mm[0], mode_report.max_displacement_mm[1],
+                 mode_report.max_displacement_mm[2], mode_report.weight_bound,
+                 mode_report.weight_bound);
+  }
+  std::fprintf(stderr, "ivory_prepare: wrote %s/tooth.json and %s/prepare_report.json\n",
+               dir.c_str(), dir.c_str());
+  return 0;
+}
+
+}  // namespace
+}  // namespace ivory
+
+int main(int argc, char** argv) {
+  gflags::SetUsageMessage(
+      "ivory_prepare --enamel_solid=FILE --dentin_solid=FILE [--pulp_solid=FILE] --out=DIR "
+      "[--name=11] [--tooth_type=incisor] [--clearance=0.05] [--into=scene.json]: a tooth of an "
+      "ivory scene from segmented solids.");
+  gflags::ParseCommandLineFlags(&argc, &argv, true);
+  google::InitGoogleLogging(argv[0]);
+  return ivory::Main();
+}
