@@ -174,6 +174,28 @@ int Main() {
   }
 
   const std::string& dir = FLAGS_out;
+  // The scene to merge into, read (and its description checked) before anything is written.
+  Scene merged;
+  bool replaced = false;
+  SceneLoadOptions load;
+  load.load_photos = false;
+  if (!FLAGS_into.empty()) {
+    if (!LoadRebased(FLAGS_into, dir, &merged, &error)) return Fail(error);
+    for (Tooth& t : merged.teeth) {
+      if (t.name == tooth.name) {
+        t = tooth;
+        replaced = true;
+      }
+    }
+    if (!replaced) merged.teeth.push_back(tooth);
+    SceneLoadOptions description_only = load;
+    description_only.load_meshes = false;
+    Scene validated;
+    if (!ParseScene(SceneToJson(merged), FLAGS_into + " with tooth " + tooth.name, dir,
+                    description_only, &validated, &error)) {
+      return Fail(error);
+    }
+  }
   if (!MakeDirectories(dir + "/meshes", &error)) return Fail(error, 1);
   if (!WriteObj(ResolvePath(dir, tooth.enamel_mesh_file), tooth.enamel_mesh, &error) ||
       !WriteObj(ResolvePath(dir, tooth.dentin_mesh_file), tooth.dentin_mesh, &error)) {
@@ -189,8 +211,6 @@ int Main() {
   const Json entry = Json::parse(SceneToJson(single))["teeth"][0];
   // The validator on the files as written: the scene a user pastes this entry into loads.
   Scene check;
-  SceneLoadOptions load;
-  load.load_photos = false;
   if (!ParseScene(SceneToJson(single), dir + "/tooth.json", dir, load, &check, &error)) {
     return Fail("the prepared tooth fails the scene validator: " + error, 1);
   }
@@ -200,16 +220,7 @@ int Main() {
     return Fail(error, 1);
   }
   if (!FLAGS_into.empty()) {
-    Scene merged;
-    if (!LoadRebased(FLAGS_into, dir, &merged, &error)) return Fail(error);
-    bool replaced = false;
-    for (Tooth& t : merged.teeth) {
-      if (t.name == tooth.name) {
-        t = tooth;
-        replaced = true;
-      }
-    }
-    if (!replaced) merged.teeth.push_back(tooth);
+    // With every mesh (the scene's and the new tooth's), as ivory_render will read it.
     Scene validated;
     if (!ParseScene(SceneToJson(merged), dir + "/scene.json", dir, load, &validated, &error)) {
       return Fail("the merged scene fails the scene validator: " + error);
@@ -236,8 +247,8 @@ int Main() {
   if (FLAGS_modes) {
     std::fprintf(stderr,
                  "ivory_prepare: dentin modes: weight 1 moves the crown by %.3f / %.3f / %.3f mm "
-                 "(buccal / proximal / occlusal); the validator accepts every corner of "
-                 "[-%g, %g]^3\n",
+                 "(buccal / proximal / occlusal); the validator accepts the corners and face "
+                 "centres of [-%g, %g]^3\n",
                  mode_report.max_displacement_mm[0], mode_report.max_displacement_mm[1],
                  mode_report.max_displacement_mm[2], mode_report.weight_bound,
                  mode_report.weight_bound);

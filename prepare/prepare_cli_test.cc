@@ -1,0 +1,155 @@
+// ivory_prepare's command line: the written tooth passes the scene validator, --into merges it
+// into a scene, and each bad input exits 2 naming the file and the problem, writing nothing.
+#include <gtest/gtest.h>
+
+#include <filesystem>
+#include <fstream>
+#include <sstream>
+
+#include "data/file_util.h"
+#include "data/json_reader.h"
+#include "data/scene.h"
+#include "prepare/test_solids.h"
+#include "tests/test_util.h"
+
+namespace ivory {
+namespace {
+
+using namespace test_solids;
+
+const std::string kPrepare = std::string(IVORY_BINARY_DIR) + "/prepare/ivory_prepare";
+
+std::string Slurp(const std::string& path) {
+  std::ifstream in(path);
+  std::stringstream ss;
+  ss << in.rdbuf();
+  return ss.str();
+}
+
+TriangleMesh Scaled(TriangleMesh m, double s) {
+  for (Eigen::Vector3d& p : m.positions) p *= s;
+  return m;
+}
+
+class PrepareCliTest : public ::testing::Test {
+ protected:
+  void SetUp() override {
+    ASSERT_TRUE(WriteAsciiStl(dir_ / "enamel.stl", EnamelSolid()));
+    ASSERT_TRUE(WriteAsciiStl(dir_ / "dentin.stl", DentinSolid()));
+    ASSERT_TRUE(WriteAsciiPly(dir_ / "pulp.ply", PulpSolid()));
+  }
+  std::string Solids() const {
+    return " --enamel_solid=" + dir_ / "enamel.stl" + " --dentin_solid=" + dir_ / "dentin.stl";
+  }
+  TempDir dir_{"prepare-cli"};
+};
+
+TEST_F(PrepareCliTest, WritesAToothTheValidatorAccepts) {
+  const std::string out = dir_ / "out";
+  const CommandResult r =
+      RunCommand(kPrepare + Solids() + " --pulp_solid=" + dir_ / "pulp.ply" + " --out=" + out);
+  ASSERT_EQ(r.status, 0) << r.output;
+  EXPECT_NE(r.output.find("dentin volume"), std::string::npos) << r.output;
+  // tooth.json is one teeth[] entry: pasted into a scene, the scene loads with its meshes.
+  Json entry;
+  std::string error;
+  ASSERT_TRUE(ParseJsonText(Slurp(out + "/tooth.json"), "tooth.json", &entry, &error)) << error;
+  EXPECT_EQ(entry["name"], "11");
+  EXPECT_EQ(entry["dentin_modes"].size(), 3u);
+  Json scene = Json::object();
+  scene["format"] = "ivory.scene/1";
+  scene["teeth"] = Json::array({entry});
+  Scene loaded;
+  SceneLoadOptions o;
+  o.load_photos = false;
+  ASSERT_TRUE(ParseScene(scene.dump(), "pasted", out, o, &loaded, &error)) << error;
+  ASSERT_EQ(loaded.teeth.size(), 1u);
+  EXPECT_EQ(loaded.teeth[0].dentin_modes.size(), 3u);
+  // The report: the volume the clearance took.
+  Json report;
+  ASSERT_TRUE(ParseJsonText(Slurp(out + "/prepare_report.json"), "report", &report, &error));
+  EXPECT_LT(report["dentin_volume_change_by_clearance_mm3"].get<double>(), 0);
+  EXPECT_EQ(report["dentin_inner_shells_filled"], 1);
+
+  // --into: the tooth joins a scene elsewhere; the scene's own paths still resolve.
+  Scene base = loaded;
+  base.teeth[0].name = "21";
+  base.teeth[0].enamel_mesh_file = "meshes/21_enamel.obj";
+  base.teeth[0].dentin_mesh_file = "meshes/21_dentin.obj";
+  base.teeth[0].dentin_mode_files.clear();
+  base.teeth[0].dentin_modes.clear();
+  const std::string base_dir = dir_ / "base";
+  ASSERT_TRUE(MakeDirectories(base_dir + "/meshes", &error));
+  ASSERT_TRUE(WriteObj(base_dir + "/meshes/21_enamel.obj", loaded.teeth[0].enamel_mesh, &error));
+  ASSERT_TRUE(WriteObj(base_dir + "/meshes/21_dentin.obj", loaded.teeth[0].dentin_mesh, &error));
+  ASSERT_TRUE(WriteScene(base_dir + "/scene.json", base, &error)) << error;
+  const std::string merged_dir = dir_ / "merged";
+  const CommandResult m =
+      RunCommand(kPrepare + Solids() + " --name=11 --modes=false --out=" + merged_dir +
+                 " --into=" + base_dir + "/scene.json");
+  ASSERT_EQ(m.status, 0) << m.output;
+  Scene merged;
+  ASSERT_TRUE(LoadScene(merged_dir + "/scene.json", o, &merged, &error)) << error;
+  ASSERT_EQ(merged.teeth.size(), 2u);
+  EXPECT_EQ(merged.teeth[0].name, "21");
+  EXPECT_EQ(merged.teeth[0].enamel_mesh_file, "../base/meshes/21_enamel.obj");
+  EXPECT_EQ(merged.teeth[1].name, "11");
+  EXPECT_TRUE(merged.teeth[1].dentin_mode_files.empty());
+}
+
+TEST_F(PrepareCliTest, BadInputExitsTwoNamingTheFileAndTheProblem) {
+  TriangleMesh open = EnamelSolid();
+  open.triangles.pop_back();
+  ASSERT_TRUE(WriteAsciiStl(dir_ / "open.stl", open));
+  TriangleMesh inverted = DentinSolid();
+  for (Eigen::Vector3i& t : inverted.triangles) std::swap(t[1], t[2]);
+  ASSERT_TRUE(WriteAsciiPly(dir_ / "inverted.ply", inverted));
+  ASSERT_TRUE(WriteAsciiStl(dir_ / "metres.stl", Scaled(EnamelSolid(), 0.001)));
+  ASSERT_TRUE(WriteAsciiStl(dir_ / "micrometres.stl", Scaled(DentinSolid(), 1000)));
+  std::ofstream(dir_ / "empty.stl").close();
+  TriangleMesh crossing = DentinSolid(false);
+  const TriangleMesh shifted = Scaled(PulpSolid(), 1.0);
+  const int base = crossing.num_vertices();
+  for (const Eigen::Vector3d& p : shifted.positions) {
+    crossing.positions.push_back(p + Eigen::Vector3d(3.0, 0, 0));  // pokes out of the root
+  }
+  for (const Eigen::Vector3i& t : shifted.triangles) {
+    crossing.triangles.push_back(t + Eigen::Vector3i::Constant(base));
+  }
+  ASSERT_TRUE(WriteAsciiStl(dir_ / "crossing.stl", crossing));
+  TriangleMesh apart = DentinSolid();
+  for (Eigen::Vector3d& p : apart.positions) p.z() -= 0.5;
+  ASSERT_TRUE(WriteAsciiStl(dir_ / "apart.stl", apart));
+
+  const std::string enamel = " --enamel_solid=" + dir_ / "enamel.stl";
+  const std::string dentin = " --dentin_solid=" + dir_ / "dentin.stl";
+  struct Case {
+    std::string args, file, problem;
+  } cases[] = {
+      {" --enamel_solid=" + dir_ / "open.stl" + dentin, "open.stl", "not closed: 3 open edges"},
+      {enamel + " --dentin_solid=" + dir_ / "inverted.ply", "inverted.ply", "inverted"},
+      {" --enamel_solid=" + dir_ / "metres.stl" + dentin, "metres.stl", "--scale=1000"},
+      {enamel + " --dentin_solid=" + dir_ / "micrometres.stl", "micrometres.stl", "micrometres"},
+      {enamel + " --dentin_solid=" + dir_ / "empty.stl", "empty.stl", "empty"},
+      {enamel + " --dentin_solid=" + dir_ / "crossing.stl", "crossing.stl", "self-intersecting"},
+      {enamel + " --dentin_solid=" + dir_ / "apart.stl", "apart.stl", "share no face"},
+      {enamel + " --dentin_solid=" + dir_ / "missing.stl", "missing.stl", "no such file"},
+      {enamel + dentin + " --pulp_solid=" + dir_ / "enamel.stl", "enamel.stl",
+       "outside the dentin"},
+      {enamel + dentin + " --clearance=0", "--clearance=0", "must be > 0"},
+      {enamel + dentin + " --tooth_type=wisdom", "--tooth_type=wisdom", "expected incisor"},
+      {enamel, "--dentin_solid", "required"},
+      {enamel + dentin + " --into=" + dir_ / "no_scene.json", "no_scene.json", "no_scene.json"},
+  };
+  for (const Case& c : cases) {
+    const std::string out = dir_ / "bad";
+    const CommandResult r = RunCommand(kPrepare + c.args + " --out=" + out);
+    EXPECT_EQ(r.status, 2) << c.args << "\n" << r.output;
+    EXPECT_NE(r.output.find(c.file), std::string::npos) << c.args << "\n" << r.output;
+    EXPECT_NE(r.output.find(c.problem), std::string::npos) << c.args << "\n" << r.output;
+    EXPECT_FALSE(std::filesystem::exists(out)) << c.args;
+  }
+}
+
+}  // namespace
+}  // namespace ivory
