@@ -94,6 +94,7 @@ Json ReportJson(const PrepareReport& r, const PrepareOptions& o, const ModeRepor
   j["moved_area_mm2"] = r.moved_area_mm2;
   j["dentin_vertices"] = r.dentin_vertices;
   j["vertices_moved"] = r.vertices_moved;
+  j["vertices_merged_at_folds"] = r.vertices_merged;
   j["max_displacement_mm"] = r.max_displacement_mm;
   j["mean_displacement_mm"] = r.mean_displacement_mm;
   j["min_enamel_thickness_before_mm"] = r.min_thickness_before_mm;
@@ -233,15 +234,16 @@ int Main() {
   const PrepareReport& r = prepared.report;
   std::fprintf(stderr,
                "ivory_prepare: outer surface %d triangles (%d junction face pairs removed), "
-               "dentin core %d triangles; %d of %d dentin vertices moved (max %.4f mm, mean "
+               "dentin core %d triangles (%d vertices merged at folds); %d of %d dentin vertices "
+               "moved (max %.4f mm, mean "
                "%.4f mm) for a clearance of %.4g mm: least enamel thickness %.4f -> %.4f mm, "
                "largest increase %.4f mm; dentin volume %.3f -> %.3f mm^3 (%+.3f, %.2f%%; pulp "
                "filled %.3f mm^3)\n",
                prepared.outer.num_triangles(), r.junction_face_pairs, prepared.core.num_triangles(),
-               r.vertices_moved, r.dentin_vertices, r.max_displacement_mm, r.mean_displacement_mm,
-               options.clearance_mm, r.min_thickness_before_mm, r.min_thickness_after_mm,
-               r.max_thickness_increase_mm, r.dentin_filled_volume_mm3, r.dentin_core_volume_mm3,
-               r.dentin_core_volume_mm3 - r.dentin_filled_volume_mm3,
+               r.vertices_merged, r.vertices_moved, r.dentin_vertices, r.max_displacement_mm,
+               r.mean_displacement_mm, options.clearance_mm, r.min_thickness_before_mm,
+               r.min_thickness_after_mm, r.max_thickness_increase_mm, r.dentin_filled_volume_mm3,
+               r.dentin_core_volume_mm3, r.dentin_core_volume_mm3 - r.dentin_filled_volume_mm3,
                100 * (r.dentin_core_volume_mm3 / r.dentin_filled_volume_mm3 - 1),
                r.pulp_volume_mm3);
   if (FLAGS_modes) {

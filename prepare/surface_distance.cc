@@ -136,14 +136,12 @@ int SurfaceDistance::Cell(double x, int axis) const {
   return std::clamp(static_cast<int>(std::floor((x - lo_[axis]) / cell_size_)), 0, dims_[axis] - 1);
 }
 
-SurfacePoint SurfaceDistance::Query(const Eigen::Vector3d& p, double radius) const {
-  SurfacePoint result;
+template <typename F>
+void SurfaceDistance::ForEachNear(const Eigen::Vector3d& p, double radius, F f) const {
   if ((p.array() < lo_.array() - radius).any() || (p.array() > hi_.array() + radius).any()) {
-    return result;
+    return;
   }
   ++query_;
-  double best = radius;
-  int best_t = -1, best_feature = -1;
   int a[3], b[3];
   for (int k = 0; k < 3; ++k) {
     a[k] = Cell(p[k] - radius, k);
@@ -157,34 +155,64 @@ SurfacePoint SurfaceDistance::Query(const Eigen::Vector3d& p, double radius) con
           const int t = items_[i];
           if (stamp_[t] == query_) continue;
           stamp_[t] = query_;
-          const Eigen::Vector3i& f = mesh_.triangles[t];
+          const Eigen::Vector3i& v = mesh_.triangles[t];
           int feature;
           const Eigen::Vector3d q = ClosestPointOnTriangle(
-              p, mesh_.positions[f[0]], mesh_.positions[f[1]], mesh_.positions[f[2]], &feature);
+              p, mesh_.positions[v[0]], mesh_.positions[v[1]], mesh_.positions[v[2]], &feature);
           const double d = (p - q).norm();
-          if (d <= best) {
-            best = d;
-            best_t = t;
-            best_feature = feature;
-            result.closest = q;
-          }
+          if (d <= radius) f(t, q, feature, d);
         }
       }
     }
   }
+}
+
+Eigen::Vector3d SurfaceDistance::FeatureNormal(int triangle, int feature) const {
+  if (feature < 3) return vertex_normals_[mesh_.triangles[triangle][feature]];
+  if (feature < 6) return edge_normals_[triangle][feature - 3];
+  return face_normals_[triangle];
+}
+
+SurfacePoint SurfaceDistance::Query(const Eigen::Vector3d& p, double radius) const {
+  SurfacePoint result;
+  double best = radius;
+  int best_t = -1, best_feature = -1;
+  ForEachNear(p, radius, [&](int t, const Eigen::Vector3d& q, int feature, double d) {
+    if (d <= best) {
+      best = d;
+      best_t = t;
+      best_feature = feature;
+      result.closest = q;
+    }
+  });
   if (best_t < 0) return result;
   result.found = true;
   result.distance = best;
-  const Eigen::Vector3i& f = mesh_.triangles[best_t];
-  if (best_feature < 3) {
-    result.pseudo_normal = vertex_normals_[f[best_feature]];
-  } else if (best_feature < 6) {
-    result.pseudo_normal = edge_normals_[best_t][best_feature - 3];
-  } else {
-    result.pseudo_normal = face_normals_[best_t];
-  }
+  result.pseudo_normal = FeatureNormal(best_t, best_feature);
   result.inside = (p - result.closest).dot(result.pseudo_normal) <= 0;
   return result;
+}
+
+Eigen::Vector3d SurfaceDistance::InwardDirection(const Eigen::Vector3d& p,
+                                                 const SurfacePoint& nearest, double band) const {
+  if (!nearest.found) return Eigen::Vector3d::Zero();
+  // Below this a point is on the triangle: its direction is the feature's normal.
+  const double on_surface = 1e-9 * std::max(1.0, (hi_ - lo_).maxCoeff());
+  Eigen::Vector3d sum = Eigen::Vector3d::Zero();
+  ForEachNear(p, nearest.distance + band,
+              [&](int t, const Eigen::Vector3d& q, int feature, double d) {
+                const double w = 1 - (d - nearest.distance) / band;
+                if (w <= 0) return;
+                Eigen::Vector3d u;
+                if (d <= on_surface) {
+                  u = -FeatureNormal(t, feature);
+                } else {
+                  u = (nearest.inside ? p - q : q - p) / d;
+                }
+                sum += w * u;
+              });
+  const double norm = sum.norm();
+  return norm > 0 ? (sum / norm).eval() : (-nearest.pseudo_normal).eval();
 }
 
 }  // namespace ivory

@@ -34,7 +34,20 @@ class SurfaceDistance {
   // The closest point within `radius` (<= max_radius); found = false when there is none.
   SurfacePoint Query(const Eigen::Vector3d& p, double radius) const;
 
+  // The direction into the surface seen from p (inside it, `nearest` = Query(p)): the sum over
+  // the triangles within nearest.distance + band of their unit direction from the closest point
+  // to p (their feature's inward pseudo-normal when p is on them), weighted down linearly to 0
+  // at the band's edge. On the axis of a sharp cone it points along the axis, where the
+  // closest point alone would flip from side to side.
+  Eigen::Vector3d InwardDirection(const Eigen::Vector3d& p, const SurfacePoint& nearest,
+                                  double band) const;
+
  private:
+  // f(triangle, closest point, feature, distance) for every triangle within `radius` of p.
+  template <typename F>
+  void ForEachNear(const Eigen::Vector3d& p, double radius, F f) const;
+  Eigen::Vector3d FeatureNormal(int triangle, int feature) const;
+
   int Cell(double x, int axis) const;
 
   const TriangleMesh& mesh_;

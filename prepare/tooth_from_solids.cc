@@ -207,30 +207,53 @@ bool OuterSurfaceOfUnion(const TriangleMesh& enamel, const TriangleMesh& dentin,
   return true;
 }
 
-bool InsetDentin(const TriangleMesh& outer, const TriangleMesh& dentin,
-                 const PrepareOptions& options, TriangleMesh* core, PrepareReport* report,
-                 std::string* error) {
+namespace {
+
+// Pushes the vertices of `mesh` closer than the clearance to the outer surface (or outside it)
+// inward until the clearance holds at every vertex; *disp = the displacements, *s0 and *s the
+// signed distances (positive inside) before and after.
+bool PushInward(const SurfaceDistance& surface, const TriangleMesh& mesh,
+                const PrepareOptions& options, std::vector<Eigen::Vector3d>* disp_out,
+                std::vector<double>* s0_out, std::vector<double>* s_out, int* iterations,
+                std::string* error) {
   const double clearance = options.clearance_mm;
   const double target = clearance * (1 + options.push_margin);
   const double radius = 3 * target;  // farther vertices are not examined (they need nothing)
-  const SurfaceDistance surface(outer, radius);
-  const int n = dentin.num_vertices();
-  const std::vector<std::vector<int>> nbrs = VertexNeighbours(dentin);
-  const std::vector<Eigen::Vector3d>& p0 = dentin.positions;
-  std::vector<Eigen::Vector3d> disp(n, Eigen::Vector3d::Zero()), dir(n, Eigen::Vector3d::Zero());
+  const int n = mesh.num_vertices();
+  const std::vector<std::vector<int>> nbrs = VertexNeighbours(mesh);
+  const std::vector<Eigen::Vector3d>& p0 = mesh.positions;
+  std::vector<Eigen::Vector3d>& disp = *disp_out;
+  disp.assign(n, Eigen::Vector3d::Zero());
   std::vector<char> active(n, 0);
-  std::vector<double> slope(n, 1.0), last_s(n, 0), last_step(n, 0), s(n), s0(n);
+  std::vector<double> slope(n, 1.0), last_s(n, 0), last_step(n, 0);
+  std::vector<double>& s = *s_out;
   std::vector<SurfacePoint> closest(n);
-  // Signed distance, positive inside, capped at the search radius.
-  auto measure = [&](int v) {
+  auto measure = [&](int v) {  // capped at the search radius
     closest[v] = surface.Query(p0[v] + disp[v], radius);
     const SurfacePoint& q = closest[v];
     return !q.found ? radius : (q.inside ? q.distance : -q.distance);
   };
-  for (int v = 0; v < n; ++v) s0[v] = measure(v);
-  s = s0;
-  int iteration = 0;
-  for (;; ++iteration) {
+  // The direction in which the signed distance grows: its central-difference gradient. On the
+  // axis of a sharp tip the sideways differences cancel and it points along the axis, where
+  // the closest point's normal would push the vertex across to the other side.
+  const double h = 0.2 * clearance;
+  auto signed_at = [&](const Eigen::Vector3d& p) {
+    const SurfacePoint q = surface.Query(p, radius);
+    return !q.found ? radius : (q.inside ? q.distance : -q.distance);
+  };
+  auto InwardGradient = [&](const Eigen::Vector3d& p, const SurfacePoint& nearest) {
+    Eigen::Vector3d g;
+    for (int k = 0; k < 3; ++k) {
+      const Eigen::Vector3d e = h * Eigen::Vector3d::Unit(k);
+      g[k] = signed_at(p + e) - signed_at(p - e);
+    }
+    const double norm = g.norm();
+    return norm > 1e-12 ? (g / norm).eval() : surface.InwardDirection(p, nearest, target);
+  };
+  s.resize(n);
+  for (int v = 0; v < n; ++v) s[v] = measure(v);
+  *s0_out = s;
+  for (int pass = 0;; ++pass, ++*iterations) {
     int too_close = 0, worst = -1;
     for (int v = 0; v < n; ++v) {
       if (s[v] < clearance) {
@@ -239,29 +262,49 @@ bool InsetDentin(const TriangleMesh& outer, const TriangleMesh& dentin,
         if (worst < 0 || s[v] < s[worst]) worst = v;
       }
     }
-    if (too_close == 0) break;
-    if (iteration >= options.max_iterations) {
+    if (too_close == 0) return true;
+    if (pass >= options.max_iterations) {
       *error = "the clearance of " + Number(clearance) + " mm cannot be reached: after " +
-               std::to_string(iteration) + " passes " + std::to_string(too_close) +
+               std::to_string(pass) + " passes " + std::to_string(too_close) +
                " dentin vertices are still too close, e.g. vertex " + std::to_string(worst) +
                " at " + Point(p0[worst]) + " (" + Number(s[worst]) +
                " mm inside); is the dentin thinner than twice the clearance there?";
       return false;
     }
-    const bool smoothing = iteration < options.smoothing_passes;
+    const bool smoothing = pass < options.smoothing_passes;
     for (int v = 0; v < n; ++v) {
       if (!active[v] || s[v] >= target) {
         last_step[v] = 0;
         continue;
       }
-      if (dir[v].isZero()) dir[v] = -closest[v].pseudo_normal;  // inward, fixed from now on
+      Eigen::Vector3d dir = surface.InwardDirection(p0[v] + disp[v], closest[v], target);
       if (last_step[v] > 0) {
         slope[v] = std::clamp((s[v] - last_s[v]) / last_step[v], 0.05, 1.0);
       }
-      const double step = std::min((target - s[v]) / slope[v], 4 * target);
-      disp[v] += step * dir[v];
+      // The slope (how fast the distance grows along dir) comes from the last step; a step
+      // that does not increase the distance is halved (the direction changes from pass to pass
+      // near a sharp tip, and a full step could jump across it).
+      double taken = 0;
+      const Eigen::Vector3d start = disp[v];
+      // First the closest triangles' direction, then (where that does not help: at a tip, it
+      // can point across the axis) the distance's own gradient.
+      for (int attempt = 0; attempt < 2 && taken == 0; ++attempt) {
+        if (attempt == 1) dir = InwardGradient(p0[v] + start, closest[v]);
+        double step = std::min((target - s[v]) / slope[v], 4 * target);
+        for (int halving = 0; halving <= 8; ++halving, step *= 0.5) {
+          disp[v] = start + step * dir;
+          if (measure(v) > s[v]) {
+            taken = step;
+            break;
+          }
+        }
+        if (taken == 0) {
+          disp[v] = start;
+          measure(v);
+        }
+      }
       last_s[v] = s[v];
-      last_step[v] = smoothing ? 0 : step;  // smoothing spoils the slope estimate
+      last_step[v] = smoothing ? 0 : taken;  // smoothing spoils the slope estimate
     }
     if (smoothing) {
       std::vector<Eigen::Vector3d> smoothed = disp;
@@ -275,21 +318,115 @@ bool InsetDentin(const TriangleMesh& outer, const TriangleMesh& dentin,
     }
     for (int v = 0; v < n; ++v) s[v] = measure(v);
   }
+}
 
-  *core = dentin;
-  for (int v = 0; v < n; ++v) core->positions[v] = p0[v] + disp[v];
-  // A fold (a triangle turned over) would put dentin in front of dentin.
-  for (int t = 0; t < dentin.num_triangles(); ++t) {
-    const Eigen::Vector3i& f = dentin.triangles[t];
-    const Eigen::Vector3d before = (p0[f[1]] - p0[f[0]]).cross(p0[f[2]] - p0[f[0]]);
-    const Eigen::Vector3d after = (core->positions[f[1]] - core->positions[f[0]])
-                                      .cross(core->positions[f[2]] - core->positions[f[0]]);
-    if (before.dot(after) <= 0) {
-      *error = "moving the dentin " + Number(clearance) + " mm inward turns triangle " +
-               std::to_string(t) + " near " + Point(p0[f[0]]) +
-               " over: the dentin is too thin or too finely folded there for this clearance";
+// The triangles of `mesh` that displacing its vertices by `disp` turns over.
+std::vector<int> FoldedTriangles(const TriangleMesh& mesh,
+                                 const std::vector<Eigen::Vector3d>& disp) {
+  std::vector<int> folded;
+  const auto& p = mesh.positions;
+  for (int t = 0; t < mesh.num_triangles(); ++t) {
+    const Eigen::Vector3i& f = mesh.triangles[t];
+    const Eigen::Vector3d before = (p[f[1]] - p[f[0]]).cross(p[f[2]] - p[f[0]]);
+    const Eigen::Vector3d a = p[f[0]] + disp[f[0]], b = p[f[1]] + disp[f[1]],
+                          c = p[f[2]] + disp[f[2]];
+    if (before.dot((b - a).cross(c - a)) <= 0) folded.push_back(t);
+  }
+  return folded;
+}
+
+// Merges vertex b into a (at their midpoint) when the surface stays a manifold (the link
+// condition: a and b have exactly the two vertices opposite their edge as common neighbours).
+bool CollapseEdge(TriangleMesh* mesh, int a, int b) {
+  std::vector<int> na, nb, opposite;
+  for (const Eigen::Vector3i& t : mesh->triangles) {
+    const bool has_a = t[0] == a || t[1] == a || t[2] == a;
+    const bool has_b = t[0] == b || t[1] == b || t[2] == b;
+    for (int k = 0; k < 3; ++k) {
+      if (has_a && t[k] != a) na.push_back(t[k]);
+      if (has_b && t[k] != b) nb.push_back(t[k]);
+      if (has_a && has_b && t[k] != a && t[k] != b) opposite.push_back(t[k]);
+    }
+  }
+  for (auto* v : {&na, &nb, &opposite}) {
+    std::sort(v->begin(), v->end());
+    v->erase(std::unique(v->begin(), v->end()), v->end());
+  }
+  std::vector<int> common;
+  std::set_intersection(na.begin(), na.end(), nb.begin(), nb.end(), std::back_inserter(common));
+  if (opposite.size() != 2 || common != opposite) return false;
+  mesh->positions[a] = 0.5 * (mesh->positions[a] + mesh->positions[b]);
+  std::vector<Eigen::Vector3i> kept;
+  for (Eigen::Vector3i t : mesh->triangles) {
+    const bool has_a = t[0] == a || t[1] == a || t[2] == a;
+    const bool has_b = t[0] == b || t[1] == b || t[2] == b;
+    if (has_a && has_b) continue;
+    for (int k = 0; k < 3; ++k) {
+      if (t[k] == b) t[k] = a;
+    }
+    kept.push_back(t);
+  }
+  mesh->triangles = std::move(kept);
+  return true;
+}
+
+}  // namespace
+
+bool InsetDentin(const TriangleMesh& outer, const TriangleMesh& dentin,
+                 const PrepareOptions& options, TriangleMesh* core, PrepareReport* report,
+                 std::string* error) {
+  const double clearance = options.clearance_mm;
+  const SurfaceDistance surface(outer, 3 * clearance * (1 + options.push_margin));
+  // A triangle turned over (a fold) would put dentin in front of dentin. It happens where the
+  // mesh is finer than the clearance at a sharp apex: a ring of vertices nearer the axis than
+  // the clearance cannot move inward without crossing it. There the mesh is coarsened (the
+  // folded triangles' shortest edges collapsed, in the input's positions) and pushed again.
+  TriangleMesh work = dentin;
+  std::vector<Eigen::Vector3d> disp;
+  std::vector<double> s0, s;
+  int iterations = 0, merged = 0;
+  for (int round = 0;; ++round) {
+    if (!PushInward(surface, work, options, &disp, &s0, &s, &iterations, error)) return false;
+    const std::vector<int> folded = FoldedTriangles(work, disp);
+    if (folded.empty()) break;
+    if (round >= options.fold_repair_rounds) {
+      const Eigen::Vector3i& f = work.triangles[folded[0]];
+      *error = "moving the dentin " + Number(clearance) + " mm inward turns " +
+               std::to_string(folded.size()) + " triangles over, e.g. near " +
+               Point(work.positions[f[0]]) +
+               ": the dentin is too thin or too finely folded there for this clearance";
       return false;
     }
+    std::vector<int> removed(work.num_vertices(), 0);
+    const std::vector<Eigen::Vector3i> triangles = work.triangles;
+    for (int t : folded) {
+      const Eigen::Vector3i& f = triangles[t];
+      if (removed[f[0]] || removed[f[1]] || removed[f[2]]) continue;  // already changed
+      int best = -1;
+      double shortest = std::numeric_limits<double>::infinity();
+      for (int k = 0; k < 3; ++k) {
+        const double len = (work.positions[f[k]] - work.positions[f[(k + 1) % 3]]).norm();
+        if (len < shortest) {
+          shortest = len;
+          best = k;
+        }
+      }
+      const int a = f[best], b = f[(best + 1) % 3];
+      if (CollapseEdge(&work, a, b)) {
+        removed[b] = 1;
+        ++merged;
+      }
+    }
+    work = CompactVertices(work);
+  }
+  if (work.num_vertices() != dentin.num_vertices()) work.uvs.clear();
+
+  *core = work;
+  const int n = work.num_vertices();
+  for (int v = 0; v < n; ++v) core->positions[v] = work.positions[v] + disp[v];
+  if (!IsClosedAndConsistentlyOriented(*core, error)) {
+    *error = "the dentin core is no longer closed after coarsening its folds: " + *error;
+    return false;
   }
   const auto crossings = FindSelfIntersections(*core, 1);
   if (!crossings.empty()) {
@@ -299,12 +436,12 @@ bool InsetDentin(const TriangleMesh& outer, const TriangleMesh& dentin,
     return false;
   }
 
+  for (int t = 0; t < dentin.num_triangles(); ++t) report->dentin_area_mm2 += Area(dentin, t);
   std::vector<double> vertex_area(n, 0);
-  for (int t = 0; t < dentin.num_triangles(); ++t) {
-    const double a = Area(dentin, t);
-    report->dentin_area_mm2 += a;
-    for (int k = 0; k < 3; ++k) vertex_area[dentin.triangles[t][k]] += a / 3;
+  for (int t = 0; t < work.num_triangles(); ++t) {
+    for (int k = 0; k < 3; ++k) vertex_area[work.triangles[t][k]] += Area(work, t) / 3;
   }
+  report->vertices_merged = merged;
   report->dentin_vertices = n;
   report->vertices_moved = 0;
   report->max_displacement_mm = 0;
@@ -322,7 +459,7 @@ bool InsetDentin(const TriangleMesh& outer, const TriangleMesh& dentin,
     sum += d;
   }
   report->mean_displacement_mm = report->vertices_moved ? sum / report->vertices_moved : 0;
-  report->iterations = iteration;
+  report->iterations = iterations;
   report->dentin_core_volume_mm3 = SignedVolume(*core);
   return true;
 }

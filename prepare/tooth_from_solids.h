@@ -24,6 +24,7 @@ struct PrepareOptions {
   double scale = 1.0;               // applied to every input (1000: the files are in metres)
   int max_iterations = 60;          // push passes before giving up
   int smoothing_passes = 6;         // the first passes also smooth the displacement
+  int fold_repair_rounds = 8;       // coarsen-and-push rounds where triangles turned over
   SolidCheckOptions check;
 };
 
@@ -38,6 +39,7 @@ struct PrepareReport {
   double dentin_area_mm2 = 0;           // of the outer shell
   double moved_area_mm2 = 0;            // of the vertices that had to move (vertex areas)
   int dentin_vertices = 0, vertices_moved = 0;
+  int vertices_merged = 0;  // collapsed where the push folded the mesh (a fine, sharp apex)
   double max_displacement_mm = 0, mean_displacement_mm = 0;  // over the moved vertices
   double min_thickness_before_mm = 0;  // least dentin-to-outer distance over the vertices
   double min_thickness_after_mm = 0;
@@ -57,9 +59,11 @@ bool OuterSurfaceOfUnion(const TriangleMesh& enamel, const TriangleMesh& dentin,
                          double weld_tolerance, TriangleMesh* outer, int* junction_pairs,
                          std::string* error);
 
-// Moves the vertices of `dentin` (vertex order and triangles kept) that are closer than the
-// clearance to `outer`, or outside it, inward until every vertex is inside at a distance of at
-// least the clearance. Fills the displacement and thickness fields of *report.
+// Moves the vertices of `dentin` that are closer than the clearance to `outer`, or outside it,
+// inward until every vertex is inside at a distance of at least the clearance. Vertex order
+// and triangles are kept unless the push folds the mesh (where it is finer than the clearance
+// at a sharp tip): there the folded triangles' shortest edges are collapsed and the push
+// repeated. Fills the displacement and thickness fields of *report.
 bool InsetDentin(const TriangleMesh& outer, const TriangleMesh& dentin,
                  const PrepareOptions& options, TriangleMesh* core, PrepareReport* report,
                  std::string* error);

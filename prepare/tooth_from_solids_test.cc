@@ -102,6 +102,25 @@ TEST_F(FromSolidsTest, ClearanceHoldsAtEveryDentinVertexAndTheValidatorAgrees) {
   EXPECT_GT(SignedVolume(core), 0);
 }
 
+// The test tooth is a hard case: a blind offset of the whole dentin along its vertex normals
+// by the same distance leaves vertices too close to the outer surface (at the apex).
+TEST_F(FromSolidsTest, ABlindNormalOffsetWouldNotKeepTheClearance) {
+  const TriangleMesh dentin = DentinOuterShell();
+  std::vector<Eigen::Vector3d> normal(dentin.num_vertices(), Eigen::Vector3d::Zero());
+  for (const Eigen::Vector3i& t : dentin.triangles) {
+    const Eigen::Vector3d n = (dentin.positions[t[1]] - dentin.positions[t[0]])
+                                  .cross(dentin.positions[t[2]] - dentin.positions[t[0]]);
+    for (int k = 0; k < 3; ++k) normal[t[k]] += n;
+  }
+  const double offset = options_.clearance_mm * (1 + options_.push_margin);
+  int too_close = 0;
+  for (int v = 0; v < dentin.num_vertices(); ++v) {
+    const Eigen::Vector3d p = dentin.positions[v] - offset * normal[v].normalized();
+    too_close += DistanceToMesh(p, tooth_->outer) < options_.clearance_mm;
+  }
+  EXPECT_GT(too_close, 0);
+}
+
 TEST_F(FromSolidsTest, OnlyWhatIsTooCloseMoves) {
   const TriangleMesh& core = tooth_->core;
   const TriangleMesh dentin = DentinOuterShell();
