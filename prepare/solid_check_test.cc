@@ -93,10 +93,12 @@ TEST(SolidCheckTest, DentinThinnerThanTwiceTheClearanceIsReported) {
   ASSERT_TRUE(WriteAsciiStl(dir / "d.stl", DentinOuterShell()));
   PrepareOptions o;
   o.clearance_mm = 2.0;  // more than the root's half-thickness near the apex
+  o.fold_repair_rounds = 2;
   PreparedTooth tooth;
   std::string error;
   EXPECT_FALSE(PrepareToothFromSolids(dir / "e.stl", dir / "d.stl", "", o, &tooth, &error));
   EXPECT_NE(error.find(dir / "d.stl"), std::string::npos) << error;
+  EXPECT_NE(error.find("thin"), std::string::npos) << error;
 }
 
 }  // namespace

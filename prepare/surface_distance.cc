@@ -73,7 +73,8 @@ SurfaceDistance::SurfaceDistance(const TriangleMesh& mesh, double max_radius) : 
       const Eigen::Vector3d e2 = (mesh.positions[f[(k + 2) % 3]] - p).normalized();
       const double angle = std::acos(std::clamp(e1.dot(e2), -1.0, 1.0));
       vertex_normals_[f[k]] += angle * n;
-      edge_sum[key(f[k], f[(k + 1) % 3])] += n;
+      // Eigen's default constructor leaves a vector uninitialised: start from zero.
+      edge_sum.try_emplace(key(f[k], f[(k + 1) % 3]), Eigen::Vector3d::Zero()).first->second += n;
     }
   }
   for (Eigen::Vector3d& n : vertex_normals_) n.normalize();

@@ -18,11 +18,12 @@ Eigen::Vector3d ClosestPointOnTriangle(const Eigen::Vector3d& p, const Eigen::Ve
                                        int* feature);
 
 struct SurfacePoint {
-  bool found = false;             // a triangle lies within the search radius
-  double distance = 0;            // unsigned, to `closest`
-  bool inside = false;            // p is inside the closed surface (or on it)
-  Eigen::Vector3d closest;        // on the surface
-  Eigen::Vector3d pseudo_normal;  // outward unit pseudo-normal of the closest feature
+  bool found = false;                                 // a triangle lies within the search radius
+  double distance = 0;                                // unsigned, to `closest`
+  bool inside = false;                                // p is inside the closed surface (or on it)
+  Eigen::Vector3d closest = Eigen::Vector3d::Zero();  // on the surface
+  Eigen::Vector3d pseudo_normal = Eigen::Vector3d::Zero();  // outward unit pseudo-normal of
+                                                            // the closest feature
 };
 
 class SurfaceDistance {

@@ -81,8 +81,10 @@ inline double CrownRadius(double z) {
   return kCervicalRadius * (1 + 0.5 * std::sin(0.7 * M_PI * z / kCrownTip)) *
          std::sqrt(1 - (z / kCrownTip) * (z / kCrownTip));
 }
-inline double RootZ(int k) {  // k = 1 .. kRootRings - 1; k = kRootRings is the cervical line
-  return -kRootLength * (1 - double(k) / kRootRings);
+// k = 1 .. kRootRings - 1; k = kRootRings is the cervical line. crowding > 1 crowds the rings
+// toward the apex (1.8: the first ring 0.09 mm from the tip, of radius 0.04 mm).
+inline double RootZ(int k, double crowding = 1.0) {
+  return -kRootLength * (1 - std::pow(double(k) / kRootRings, crowding));
 }
 inline double RootRadius(double z) {
   return kCervicalRadius * std::sin(0.5 * M_PI * (z + kRootLength) / kRootLength);
@@ -115,9 +117,12 @@ inline TriangleMesh PulpSolid() {
 }
 
 // The dentin's outer shell: from the apex up the root to the cervical line, up the junction.
-inline TriangleMesh DentinOuterShell() {
+inline TriangleMesh DentinOuterShell(double apex_crowding = 1.0) {
   std::vector<std::vector<Eigen::Vector3d>> rings;
-  for (int k = 1; k < kRootRings; ++k) rings.push_back(Ring(RootZ(k), RootRadius(RootZ(k))));
+  for (int k = 1; k < kRootRings; ++k) {
+    const double z = RootZ(k, apex_crowding);
+    rings.push_back(Ring(z, RootRadius(z)));
+  }
   for (const auto& r : JunctionRings()) rings.push_back(r);
   return RingMesh(Eigen::Vector3d(0, 0, -kRootLength), rings, Eigen::Vector3d(0, 0, kDentinTip));
 }

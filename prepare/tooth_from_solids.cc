@@ -335,7 +335,7 @@ std::vector<int> FoldedTriangles(const TriangleMesh& mesh,
   return folded;
 }
 
-// Merges vertex b into a (at their midpoint) when the surface stays a manifold (the link
+// Merges vertex b into a (a keeps its position) when the surface stays a manifold (the link
 // condition: a and b have exactly the two vertices opposite their edge as common neighbours).
 bool CollapseEdge(TriangleMesh* mesh, int a, int b) {
   std::vector<int> na, nb, opposite;
@@ -355,7 +355,6 @@ bool CollapseEdge(TriangleMesh* mesh, int a, int b) {
   std::vector<int> common;
   std::set_intersection(na.begin(), na.end(), nb.begin(), nb.end(), std::back_inserter(common));
   if (opposite.size() != 2 || common != opposite) return false;
-  mesh->positions[a] = 0.5 * (mesh->positions[a] + mesh->positions[b]);
   std::vector<Eigen::Vector3i> kept;
   for (Eigen::Vector3i t : mesh->triangles) {
     const bool has_a = t[0] == a || t[1] == a || t[2] == a;
@@ -399,21 +398,32 @@ bool InsetDentin(const TriangleMesh& outer, const TriangleMesh& dentin,
     }
     std::vector<int> removed(work.num_vertices(), 0);
     const std::vector<Eigen::Vector3i> triangles = work.triangles;
+    // Per folded triangle, the edge the push shrank most (at a tip: from the tip to a ring
+    // vertex that had to cross the axis) is collapsed into its endpoint of higher degree (the
+    // tip), which keeps its position.
+    std::vector<int> degree(work.num_vertices(), 0);
+    for (const Eigen::Vector3i& t : work.triangles) {
+      for (int k = 0; k < 3; ++k) ++degree[t[k]];
+    }
     for (int t : folded) {
       const Eigen::Vector3i& f = triangles[t];
       if (removed[f[0]] || removed[f[1]] || removed[f[2]]) continue;  // already changed
       int best = -1;
-      double shortest = std::numeric_limits<double>::infinity();
+      double smallest = std::numeric_limits<double>::infinity();
       for (int k = 0; k < 3; ++k) {
-        const double len = (work.positions[f[k]] - work.positions[f[(k + 1) % 3]]).norm();
-        if (len < shortest) {
-          shortest = len;
+        const int a = f[k], b = f[(k + 1) % 3];
+        const double before = (work.positions[a] - work.positions[b]).norm();
+        const double after = (work.positions[a] + disp[a] - work.positions[b] - disp[b]).norm();
+        if (before > 0 && after / before < smallest) {
+          smallest = after / before;
           best = k;
         }
       }
-      const int a = f[best], b = f[(best + 1) % 3];
-      if (CollapseEdge(&work, a, b)) {
-        removed[b] = 1;
+      if (best < 0) continue;
+      int keep = f[best], drop = f[(best + 1) % 3];
+      if (degree[drop] > degree[keep]) std::swap(keep, drop);
+      if (CollapseEdge(&work, keep, drop)) {
+        removed[drop] = 1;
         ++merged;
       }
     }

@@ -24,7 +24,7 @@ struct PrepareOptions {
   double scale = 1.0;               // applied to every input (1000: the files are in metres)
   int max_iterations = 60;          // push passes before giving up
   int smoothing_passes = 6;         // the first passes also smooth the displacement
-  int fold_repair_rounds = 8;       // coarsen-and-push rounds where triangles turned over
+  int fold_repair_rounds = 24;      // coarsen-and-push rounds where triangles turned over
   SolidCheckOptions check;
 };
 

@@ -214,5 +214,32 @@ TEST_F(FromSolidsTest, ModesMoveTheCrownByTheDistanceAndStayAdmissible) {
   }
 }
 
+// Rings crowded at the apex, nearer the axis than the clearance: pushed inward they would cross
+// it; the folds are collapsed into the tip and the result keeps the clearance everywhere.
+TEST(FineApexTest, FoldsAreCollapsedIntoTheTip) {
+  const TriangleMesh enamel = EnamelSolid(), dentin = DentinOuterShell(1.8);
+  TriangleMesh outer;
+  int pairs = 0;
+  std::string error;
+  ASSERT_TRUE(OuterSurfaceOfUnion(enamel, dentin, 1e-5, &outer, &pairs, &error)) << error;
+  PrepareOptions o;
+  o.fold_repair_rounds = 0;
+  TriangleMesh core;
+  PrepareReport report;
+  EXPECT_FALSE(InsetDentin(outer, dentin, o, &core, &report, &error));
+  EXPECT_NE(error.find("triangles over"), std::string::npos) << error;
+  o = PrepareOptions();
+  report = PrepareReport();
+  ASSERT_TRUE(InsetDentin(outer, dentin, o, &core, &report, &error)) << error;
+  EXPECT_GT(report.vertices_merged, 0);
+  EXPECT_EQ(core.num_vertices(), dentin.num_vertices() - report.vertices_merged);
+  EXPECT_TRUE(IsClosedAndConsistentlyOriented(core, &error)) << error;
+  EXPECT_TRUE(FindSelfIntersections(core, 1).empty());
+  for (int v = 0; v < core.num_vertices(); ++v) {
+    ASSERT_GE(DistanceToMesh(core.positions[v], outer), o.clearance_mm - 1e-9) << v;
+  }
+  EXPECT_TRUE(IsNestedInside(core, outer, &error)) << error;
+}
+
 }  // namespace
 }  // namespace ivory
