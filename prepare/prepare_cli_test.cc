@@ -139,6 +139,7 @@ TEST_F(PrepareCliTest, BadInputExitsTwoNamingTheFileAndTheProblem) {
       {enamel + dentin + " --clearance=0", "--clearance=0", "must be > 0"},
       {enamel + dentin + " --tooth_type=wisdom", "--tooth_type=wisdom", "expected incisor"},
       {enamel, "--dentin_solid", "required"},
+      {enamel + dentin + " --name=a/b", "--name=a/b", "expected letters"},
       {enamel + dentin + " --into=" + dir_ / "no_scene.json", "no_scene.json", "no_scene.json"},
   };
   for (const Case& c : cases) {

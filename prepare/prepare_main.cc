@@ -119,7 +119,12 @@ int Main() {
   if (FLAGS_enamel_solid.empty()) return Fail("--enamel_solid is required");
   if (FLAGS_dentin_solid.empty()) return Fail("--dentin_solid is required");
   if (FLAGS_out.empty()) return Fail("--out is required");
-  if (FLAGS_name.empty()) return Fail("--name must not be empty");
+  // The name is part of the mesh files' names.
+  if (FLAGS_name.empty() ||
+      FLAGS_name.find_first_not_of("ABCDEFGHIJKLMNOPQRSTUVWXYZabcdefghijklmnopqrstuvwxyz"
+                                   "0123456789_-") != std::string::npos) {
+    return Fail("--name=" + FLAGS_name + ": expected letters, digits, '_' or '-' (e.g. 11)");
+  }
   if (FLAGS_tooth_type != "incisor" && FLAGS_tooth_type != "canine" &&
       FLAGS_tooth_type != "premolar" && FLAGS_tooth_type != "molar") {
     return Fail("--tooth_type=" + FLAGS_tooth_type +

@@ -113,12 +113,13 @@ TEST_F(FromSolidsTest, ABlindNormalOffsetWouldNotKeepTheClearance) {
     for (int k = 0; k < 3; ++k) normal[t[k]] += n;
   }
   const double offset = options_.clearance_mm * (1 + options_.push_margin);
-  int too_close = 0;
+  std::vector<int> too_close;
   for (int v = 0; v < dentin.num_vertices(); ++v) {
     const Eigen::Vector3d p = dentin.positions[v] - offset * normal[v].normalized();
-    too_close += DistanceToMesh(p, tooth_->outer) < options_.clearance_mm;
+    if (DistanceToMesh(p, tooth_->outer) < options_.clearance_mm) too_close.push_back(v);
   }
-  EXPECT_GT(too_close, 0);
+  ASSERT_FALSE(too_close.empty());
+  EXPECT_EQ(too_close[0], 0);  // the apex: moved along the axis, it gains sin(23°) of the offset
 }
 
 TEST_F(FromSolidsTest, OnlyWhatIsTooCloseMoves) {
