@@ -241,7 +241,7 @@ bool PushInward(const SurfaceDistance& surface, const TriangleMesh& mesh,
     const SurfacePoint q = surface.Query(p, radius);
     return !q.found ? radius : (q.inside ? q.distance : -q.distance);
   };
-  auto InwardGradient = [&](const Eigen::Vector3d& p, const SurfacePoint& nearest) {
+  auto inward_gradient = [&](const Eigen::Vector3d& p, const SurfacePoint& nearest) {
     Eigen::Vector3d g;
     for (int k = 0; k < 3; ++k) {
       const Eigen::Vector3d e = h * Eigen::Vector3d::Unit(k);
@@ -281,15 +281,15 @@ bool PushInward(const SurfaceDistance& surface, const TriangleMesh& mesh,
       if (last_step[v] > 0) {
         slope[v] = std::clamp((s[v] - last_s[v]) / last_step[v], 0.05, 1.0);
       }
-      // The slope (how fast the distance grows along dir) comes from the last step; a step
-      // that does not increase the distance is halved (the direction changes from pass to pass
-      // near a sharp tip, and a full step could jump across it).
+      // A step of (target - s) / slope along dir, the slope (how fast the distance grew) from
+      // the last step; one that does not increase the distance is halved (near a sharp tip the
+      // direction changes from pass to pass and a full step could jump across it). First the
+      // nearby triangles' direction, then, where that does not help (at a tip it can point
+      // across the axis), the distance's own gradient.
       double taken = 0;
       const Eigen::Vector3d start = disp[v];
-      // First the closest triangles' direction, then (where that does not help: at a tip, it
-      // can point across the axis) the distance's own gradient.
       for (int attempt = 0; attempt < 2 && taken == 0; ++attempt) {
-        if (attempt == 1) dir = InwardGradient(p0[v] + start, closest[v]);
+        if (attempt == 1) dir = inward_gradient(p0[v] + start, closest[v]);
         double step = std::min((target - s[v]) / slope[v], 4 * target);
         for (int halving = 0; halving <= 8; ++halving, step *= 0.5) {
           disp[v] = start + step * dir;
