@@ -34,7 +34,7 @@ TriangleMesh Scaled(TriangleMesh m, double s) {
 class PrepareCliTest : public ::testing::Test {
  protected:
   void SetUp() override {
-    ASSERT_TRUE(WriteAsciiStl(dir_ / "enamel.stl", EnamelSolid()));
+    ASSERT_TRUE(WriteBinaryStl(dir_ / "enamel.stl", EnamelSolid()));
     ASSERT_TRUE(WriteAsciiStl(dir_ / "dentin.stl", DentinSolid()));
     ASSERT_TRUE(WriteAsciiPly(dir_ / "pulp.ply", PulpSolid()));
   }
@@ -70,6 +70,7 @@ TEST_F(PrepareCliTest, WritesAToothTheValidatorAccepts) {
   ASSERT_TRUE(ParseJsonText(Slurp(out + "/prepare_report.json"), "report", &report, &error));
   EXPECT_LT(report["dentin_volume_change_by_clearance_mm3"].get<double>(), 0);
   EXPECT_EQ(report["dentin_inner_shells_filled"], 1);
+  EXPECT_EQ(report["dentin_genus"], 0);
 
   // --into: the tooth joins a scene elsewhere; the scene's own paths still resolve.
   Scene base = loaded;

@@ -84,6 +84,7 @@ Json ReportJson(const PrepareReport& r, const PrepareOptions& o, const ModeRepor
   j["dentin_triangles"] = r.dentin_triangles;
   j["junction_face_pairs_removed"] = r.junction_face_pairs;
   j["dentin_inner_shells_filled"] = r.dentin_inner_shells;
+  j["dentin_genus"] = r.dentin_genus;
   j["pulp_volume_filled_mm3"] = r.pulp_volume_mm3;
   j["dentin_solid_volume_mm3"] = r.dentin_solid_volume_mm3;
   j["dentin_filled_volume_mm3"] = r.dentin_filled_volume_mm3;
@@ -259,6 +260,12 @@ int Main() {
                  mode_report.max_displacement_mm[0], mode_report.max_displacement_mm[1],
                  mode_report.max_displacement_mm[2], mode_report.weight_bound,
                  mode_report.weight_bound);
+  }
+  if (r.dentin_genus > 0) {
+    std::fprintf(stderr,
+                 "ivory_prepare: warning: %s has %d tunnel(s) through it (a root canal open at "
+                 "the apex?); they are kept, not filled, and render as holes in the tooth\n",
+                 FLAGS_dentin_solid.c_str(), r.dentin_genus);
   }
   std::fprintf(stderr, "ivory_prepare: wrote %s/tooth.json and %s/prepare_report.json\n",
                dir.c_str(), dir.c_str());

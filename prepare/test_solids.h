@@ -7,6 +7,7 @@
 
 #include <Eigen/Geometry>
 #include <cmath>
+#include <cstdint>
 #include <cstdio>
 #include <fstream>
 #include <string>
@@ -157,6 +158,28 @@ inline bool WriteAsciiStl(const std::string& path, const TriangleMesh& m) {
   }
   std::fprintf(f, "endsolid test\n");
   return std::fclose(f) == 0;
+}
+
+// Binary STL (float32), as most published segmentations come.
+inline bool WriteBinaryStl(const std::string& path, const TriangleMesh& m) {
+  std::ofstream out(path, std::ios::binary);
+  char header[80] = "ivory test solid";
+  out.write(header, 80);
+  const uint32_t count = m.num_triangles();
+  out.write(reinterpret_cast<const char*>(&count), 4);
+  for (const Eigen::Vector3i& t : m.triangles) {
+    const Eigen::Vector3d n = (m.positions[t[1]] - m.positions[t[0]])
+                                  .cross(m.positions[t[2]] - m.positions[t[0]])
+                                  .normalized();
+    float values[12] = {float(n.x()), float(n.y()), float(n.z())};
+    for (int k = 0; k < 3; ++k) {
+      for (int c = 0; c < 3; ++c) values[3 + 3 * k + c] = float(m.positions[t[k]][c]);
+    }
+    out.write(reinterpret_cast<const char*>(values), sizeof values);
+    const uint16_t attributes = 0;
+    out.write(reinterpret_cast<const char*>(&attributes), 2);
+  }
+  return bool(out);
 }
 
 inline bool WriteAsciiPly(const std::string& path, const TriangleMesh& m) {

@@ -514,6 +514,9 @@ bool PrepareToothFromSolids(const std::string& enamel_path, const std::string& d
   }
   const TriangleMesh& dentin = shells[0];
   report.dentin_filled_volume_mm3 = SignedVolume(dentin);
+  // Euler characteristic V - E + F = 2 - 2 genus of the closed outer shell (E = 3F / 2).
+  report.dentin_genus =
+      (2 - (dentin.num_vertices() - dentin.num_triangles() * 3 / 2 + dentin.num_triangles())) / 2;
 
   if (!pulp_path.empty()) {
     TriangleMesh pulp;

@@ -30,9 +30,10 @@ struct PrepareOptions {
 
 struct PrepareReport {
   int enamel_triangles = 0, dentin_triangles = 0;
-  int junction_face_pairs = 0;          // removed from the union
-  int dentin_inner_shells = 0;          // pulp cavities of the dentin solid, filled
-  double pulp_volume_mm3 = 0;           // of --pulp_solid, or of the inner shells
+  int junction_face_pairs = 0;  // removed from the union
+  int dentin_inner_shells = 0;  // pulp cavities of the dentin solid, filled
+  int dentin_genus = 0;         // > 0: tunnels through the dentin (a canal open at the apex), kept
+  double pulp_volume_mm3 = 0;   // of --pulp_solid, or of the inner shells
   double dentin_solid_volume_mm3 = 0;   // as given (cavities excluded)
   double dentin_filled_volume_mm3 = 0;  // its outer shell
   double dentin_core_volume_mm3 = 0;    // after the clearance
