@@ -92,8 +92,10 @@ ToothFrame CanonicalToothFrame(const TriangleMesh& outer, const TriangleMesh& co
 
 bool MakeDentinModes(const TriangleMesh& outer, const TriangleMesh& core,
                      const DentinModeOptions& options, std::array<TriangleMesh, 3>* modes,
-                     ModeReport* report, std::string* error) {
-  const ToothFrame frame = CanonicalToothFrame(outer, core, options.crown_wider_mesiodistally);
+                     ModeReport* report, std::string* error, const ToothFrame* given_frame) {
+  const ToothFrame frame =
+      given_frame != nullptr ? *given_frame
+                             : CanonicalToothFrame(outer, core, options.crown_wider_mesiodistally);
   const int n = core.num_vertices();
   const std::vector<double> thickness = DistancesTo(outer, core);
   std::vector<double> axial(n);

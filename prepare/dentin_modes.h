@@ -53,9 +53,11 @@ ToothFrame CanonicalToothFrame(const TriangleMesh& outer, const TriangleMesh& co
 // modes[k] = core with vertex v moved by the field of mode k at weight 1 (same triangles and
 // vertex order). Checks with the scene validator's nesting test (IsNestedInside) that the
 // corners and face centres of the weight box are admissible; false with *error otherwise.
+// `frame`, when given, replaces CanonicalToothFrame (a template aligned to a scan knows the
+// tooth's axes, which a crown's shape alone may not tell: a molar's crown is wider than long).
 bool MakeDentinModes(const TriangleMesh& outer, const TriangleMesh& core,
                      const DentinModeOptions& options, std::array<TriangleMesh, 3>* modes,
-                     ModeReport* report, std::string* error);
+                     ModeReport* report, std::string* error, const ToothFrame* frame = nullptr);
 
 }  // namespace ivory
 

@@ -9,6 +9,8 @@
 #include "data/file_util.h"
 #include "data/json_reader.h"
 #include "data/scene.h"
+#include "prepare/solid_check.h"
+#include "prepare/test_scan.h"
 #include "prepare/test_solids.h"
 #include "tests/test_util.h"
 
@@ -150,6 +152,78 @@ TEST_F(PrepareCliTest, BadInputExitsTwoNamingTheFileAndTheProblem) {
     EXPECT_NE(r.output.find(c.file), std::string::npos) << c.args << "\n" << r.output;
     EXPECT_NE(r.output.find(c.problem), std::string::npos) << c.args << "\n" << r.output;
     EXPECT_FALSE(std::filesystem::exists(out)) << c.args;
+  }
+}
+
+// --outer_scan: an incisor crown of ivory_synth, dentin thrown away, open at the gum line,
+// moved and stretched (test_scan.h), through the built binary.
+TEST_F(PrepareCliTest, AnOuterScanBecomesAToothTheValidatorAccepts) {
+  const test_scan::TestScan scan =
+      test_scan::MakeTestScan(ToothType::kCentralIncisor, 0.5, test_scan::KnownTransform());
+  const std::string scan_file = dir_ / "crown.stl";
+  ASSERT_TRUE(WriteBinaryStl(scan_file, scan.open_scan));
+  const std::string out = dir_ / "scan_out";
+  const std::string args = " --outer_scan=" + scan_file + " --tooth_type=incisor --out=" + out;
+  const CommandResult r = RunCommand(kPrepare + args + " --close_holes --name=21");
+  ASSERT_EQ(r.status, 0) << r.output;
+  EXPECT_NE(r.output.find("template aligned"), std::string::npos) << r.output;
+  Json entry;
+  std::string error;
+  ASSERT_TRUE(ParseJsonText(Slurp(out + "/tooth.json"), "tooth.json", &entry, &error)) << error;
+  Json scene = Json::object();
+  scene["format"] = "ivory.scene/1";
+  scene["teeth"] = Json::array({entry});
+  Scene loaded;
+  SceneLoadOptions o;
+  o.load_photos = false;
+  // The scene loader with the meshes: closed, outward, the dentin and its modes nested.
+  ASSERT_TRUE(ParseScene(scene.dump(), "pasted", out, o, &loaded, &error)) << error;
+  ASSERT_EQ(loaded.teeth.size(), 1u);
+  EXPECT_EQ(loaded.teeth[0].dentin_modes.size(), 3u);
+  // The enamel mesh is the scan closed by one fan: one more vertex.
+  EXPECT_EQ(loaded.teeth[0].enamel_mesh.num_vertices(), scan.open_scan.num_vertices() + 1);
+  Json report;
+  ASSERT_TRUE(ParseJsonText(Slurp(out + "/prepare_report.json"), "report", &report, &error));
+  const Json& alignment = report["outer_scan"]["alignment"];
+  EXPECT_LT(alignment["rms_mm"].get<double>(), 0.03);
+  for (int k = 0; k < 3; ++k) {
+    EXPECT_NEAR(alignment["scale_mesiodistal_axial_labiolingual"][k].get<double>(),
+                test_scan::KnownTransform().scale[k], 0.02)
+        << k;
+  }
+  EXPECT_EQ(report["outer_scan"]["openings_closed"], 1);
+
+  // Without --close_holes: exit 2 naming the file, the open edges and the flag; nothing written.
+  const std::string refused = dir_ / "refused";
+  const std::string open_count = std::to_string(CountBadEdges(scan.open_scan).open);
+  const CommandResult c = RunCommand(kPrepare + " --outer_scan=" + scan_file +
+                                     " --tooth_type=incisor --out=" + refused);
+  EXPECT_EQ(c.status, 2) << c.output;
+  EXPECT_NE(c.output.find(scan_file), std::string::npos) << c.output;
+  EXPECT_NE(c.output.find("not closed: " + open_count + " open edges"), std::string::npos)
+      << c.output;
+  EXPECT_NE(c.output.find("--close_holes"), std::string::npos) << c.output;
+  EXPECT_FALSE(std::filesystem::exists(refused));
+
+  // Both inputs, neither, or no --tooth_type: exit 2 saying so.
+  struct Case {
+    std::string args, problem;
+  } cases[] = {
+      {" --outer_scan=" + scan_file + " --close_holes --tooth_type=incisor" + Solids(),
+       "mutually exclusive"},
+      {" --outer_scan=" + scan_file +
+           " --close_holes --tooth_type=incisor --enamel_solid=" + dir_ / "enamel.stl",
+       "mutually exclusive"},
+      {"", "no input"},
+      {" --outer_scan=" + scan_file + " --close_holes", "needs --tooth_type"},
+      {" --outer_scan=" + scan_file + " --close_holes --tooth_type=wisdom", "expected incisor"},
+  };
+  for (const Case& k : cases) {
+    const std::string bad = dir_ / "bad";
+    const CommandResult b = RunCommand(kPrepare + k.args + " --out=" + bad);
+    EXPECT_EQ(b.status, 2) << k.args << "\n" << b.output;
+    EXPECT_NE(b.output.find(k.problem), std::string::npos) << k.args << "\n" << b.output;
+    EXPECT_FALSE(std::filesystem::exists(bad)) << k.args;
   }
 }
 

@@ -1,4 +1,5 @@
-// ivory_prepare: a tooth of an ivory scene from segmented micro-CT / CBCT solids (issue 17).
+// ivory_prepare: a tooth of an ivory scene from segmented micro-CT / CBCT solids, or from an
+// outer scan of the crown and the tooth's type (issue 17).
 // Writes DIR/meshes/NAME_enamel.obj (the outer surface), NAME_dentin.obj (the core), the three
 // dentin modes, DIR/tooth.json (one teeth[] entry of ivory.scene/1, ready to paste), and
 // DIR/prepare_report.json (what was changed, measured); --into merges the tooth into a scene.
@@ -14,6 +15,7 @@
 #include "data/scene.h"
 #include "model/literature.h"
 #include "prepare/dentin_modes.h"
+#include "prepare/tooth_from_scan.h"
 #include "prepare/tooth_from_solids.h"
 
 DEFINE_string(enamel_solid, "", "The enamel solid (.stl, .ply or .obj), closed, mm.");
@@ -21,9 +23,17 @@ DEFINE_string(dentin_solid, "",
               "The dentin solid, sharing the dentin-enamel junction's vertices with the enamel "
               "solid; an inner shell (the pulp cavity) is filled.");
 DEFINE_string(pulp_solid, "", "Optional: the pulp solid (checked to lie in the dentin; filled).");
+DEFINE_string(outer_scan, "",
+              "Instead of the solids: an outer scan of the crown (.stl, .ply or .obj, mm), one "
+              "tooth, usually open at the gum line; needs --tooth_type (the template aligned "
+              "to it gives the dentin).");
+DEFINE_bool(close_holes, false,
+            "--outer_scan: close each opening of the scan (a fan from the opening's centroid).");
 DEFINE_string(out, "", "Output folder (created).");
 DEFINE_string(name, "11", "The tooth's name in the scene (FDI number, e.g. 11).");
-DEFINE_string(tooth_type, "incisor", "incisor, canine, premolar or molar.");
+DEFINE_string(tooth_type, "incisor",
+              "incisor, canine, premolar or molar (the media; with --outer_scan also the "
+              "template, and then required).");
 DEFINE_double(clearance, 0.05, "Least distance of the dentin to the outer surface, mm.");
 DEFINE_double(scale, 1.0, "Scale applied to the solids (1000: they are in metres).");
 DEFINE_double(weld_tolerance, 1e-5, "Junction vertices closer than this are one vertex, mm.");
@@ -76,16 +86,55 @@ bool LoadRebased(const std::string& path, const std::string& dir, Scene* scene,
   return true;
 }
 
-Json ReportJson(const PrepareReport& r, const PrepareOptions& o, const ModeReport* modes) {
+Json Vector(const Eigen::Vector3d& v) { return Json::array({v.x(), v.y(), v.z()}); }
+
+Json ScanJson(const ScanReport& s, ToothType type) {
+  Json j = Json::object();
+  j["scan_triangles"] = s.scan_triangles;
+  j["scan_vertices"] = s.scan_vertices;
+  j["open_edges"] = s.open_edges;
+  j["openings_closed"] = s.holes_closed;
+  j["template"] = ToothTypeName(type);
+  const TemplateAlignment& a = s.alignment;
+  Json al = Json::object();
+  al["rms_mm"] = a.rms_mm;
+  al["rms_scan_to_template_mm"] = a.rms_scan_to_template_mm;
+  al["rms_template_to_scan_mm"] = a.rms_template_to_scan_mm;
+  al["pairs_scan_to_template"] = a.scan_pairs;
+  al["pairs_template_to_scan"] = a.template_pairs;
+  // Along the template's canonical axes: x mesio-distal, y axial, z labio-lingual.
+  al["scale_mesiodistal_axial_labiolingual"] = Vector(a.scale);
+  al["rotation_rows"] =
+      Json::array({Vector(a.rotation.row(0).transpose()), Vector(a.rotation.row(1).transpose()),
+                   Vector(a.rotation.row(2).transpose())});
+  al["translation_mm"] = Vector(a.translation);
+  al["icp_iterations"] = a.iterations;
+  al["initial_orientations_tried"] = a.candidates_tried;
+  j["alignment"] = std::move(al);
+  j["dentin_cut_normal"] = Vector(s.cut_normal);
+  j["dentin_cut_offset_mm"] = s.cut_offset;
+  j["template_dentin_triangles"] = s.template_dentin_triangles;
+  j["cut_dentin_triangles"] = s.cut_dentin_triangles;
+  j["dentin_vertices_pulled_in"] = s.dentin_vertices_outside;
+  j["dentin_max_outside_mm"] = s.dentin_max_outside_mm;
+  return j;
+}
+
+Json ReportJson(const PrepareReport& r, const PrepareOptions& o, const ModeReport* modes,
+                const ScanReport* scan, ToothType type) {
   Json j = Json::object();
   j["clearance_mm"] = o.clearance_mm;
   j["scale"] = o.scale;
   j["enamel_triangles"] = r.enamel_triangles;
   j["dentin_triangles"] = r.dentin_triangles;
-  j["junction_face_pairs_removed"] = r.junction_face_pairs;
-  j["dentin_inner_shells_filled"] = r.dentin_inner_shells;
-  j["dentin_genus"] = r.dentin_genus;
-  j["pulp_volume_filled_mm3"] = r.pulp_volume_mm3;
+  if (scan != nullptr) {
+    j["outer_scan"] = ScanJson(*scan, type);
+  } else {
+    j["junction_face_pairs_removed"] = r.junction_face_pairs;
+    j["dentin_inner_shells_filled"] = r.dentin_inner_shells;
+    j["dentin_genus"] = r.dentin_genus;
+    j["pulp_volume_filled_mm3"] = r.pulp_volume_mm3;
+  }
   j["dentin_solid_volume_mm3"] = r.dentin_solid_volume_mm3;
   j["dentin_filled_volume_mm3"] = r.dentin_filled_volume_mm3;
   j["dentin_core_volume_mm3"] = r.dentin_core_volume_mm3;
@@ -117,8 +166,26 @@ Json ReportJson(const PrepareReport& r, const PrepareOptions& o, const ModeRepor
 }
 
 int Main() {
-  if (FLAGS_enamel_solid.empty()) return Fail("--enamel_solid is required");
-  if (FLAGS_dentin_solid.empty()) return Fail("--dentin_solid is required");
+  const bool from_scan = !FLAGS_outer_scan.empty();
+  const bool any_solid =
+      !FLAGS_enamel_solid.empty() || !FLAGS_dentin_solid.empty() || !FLAGS_pulp_solid.empty();
+  if (from_scan && any_solid) {
+    return Fail("--outer_scan=" + FLAGS_outer_scan +
+                " and --enamel_solid/--dentin_solid/--pulp_solid are mutually exclusive: give "
+                "either an outer scan or the segmented solids");
+  }
+  if (!from_scan && !any_solid) {
+    return Fail(
+        "no input: give --outer_scan=FILE --tooth_type=TYPE [--close_holes], or "
+        "--enamel_solid=FILE --dentin_solid=FILE [--pulp_solid=FILE]");
+  }
+  if (!from_scan && FLAGS_enamel_solid.empty()) return Fail("--enamel_solid is required");
+  if (!from_scan && FLAGS_dentin_solid.empty()) return Fail("--dentin_solid is required");
+  if (from_scan && gflags::GetCommandLineFlagInfoOrDie("tooth_type").is_default) {
+    return Fail(
+        "--outer_scan needs --tooth_type (incisor, canine, premolar or molar): the "
+        "template to align to the scan");
+  }
   if (FLAGS_out.empty()) return Fail("--out is required");
   // The name is part of the mesh files' names.
   if (FLAGS_name.empty() ||
@@ -144,10 +211,22 @@ int Main() {
 
   std::string error;
   PreparedTooth prepared;
-  if (!PrepareToothFromSolids(FLAGS_enamel_solid, FLAGS_dentin_solid, FLAGS_pulp_solid, options,
-                              &prepared, &error)) {
+  ToothType type = ToothType::kCentralIncisor;
+  TemplateToothType(FLAGS_tooth_type, &type);  // checked above
+  ScannedTooth scanned;
+  if (from_scan) {
+    ScanOptions so;
+    so.prepare = options;
+    so.close_holes = FLAGS_close_holes;
+    if (!PrepareToothFromScan(FLAGS_outer_scan, type, so, &scanned, &error)) return Fail(error);
+    prepared.outer = scanned.outer;
+    prepared.core = scanned.core;
+    prepared.report = scanned.inset;
+  } else if (!PrepareToothFromSolids(FLAGS_enamel_solid, FLAGS_dentin_solid, FLAGS_pulp_solid,
+                                     options, &prepared, &error)) {
     return Fail(error);
   }
+  const std::string& source = from_scan ? FLAGS_outer_scan : FLAGS_dentin_solid;
   // The scene loader's own nesting test, before anything is written.
   if (!IsNestedInside(prepared.core, prepared.outer, &error)) {
     return Fail("the prepared dentin is not inside the outer surface: " + error, 1);
@@ -169,8 +248,9 @@ int Main() {
     mo.clearance_mm = FLAGS_clearance;
     mo.crown_wider_mesiodistally = FLAGS_tooth_type == "incisor";
     std::array<TriangleMesh, 3> modes;
-    if (!MakeDentinModes(prepared.outer, prepared.core, mo, &modes, &mode_report, &error)) {
-      return Fail(FLAGS_dentin_solid + ": dentin modes: " + error);
+    if (!MakeDentinModes(prepared.outer, prepared.core, mo, &modes, &mode_report, &error,
+                         from_scan ? &scanned.scan.frame : nullptr)) {
+      return Fail(source + ": dentin modes: " + error);
     }
     static const char* kModeNames[3] = {"buccal", "proximal", "occlusal"};
     for (int k = 0; k < 3; ++k) {
@@ -221,7 +301,8 @@ int Main() {
   if (!ParseScene(SceneToJson(single), dir + "/tooth.json", dir, load, &check, &error)) {
     return Fail("the prepared tooth fails the scene validator: " + error, 1);
   }
-  const Json report = ReportJson(prepared.report, options, FLAGS_modes ? &mode_report : nullptr);
+  const Json report = ReportJson(prepared.report, options, FLAGS_modes ? &mode_report : nullptr,
+                                 from_scan ? &scanned.scan : nullptr, type);
   if (!WriteFileAtomic(dir + "/tooth.json", entry.dump(2) + "\n", &error) ||
       !WriteFileAtomic(dir + "/prepare_report.json", report.dump(2) + "\n", &error)) {
     return Fail(error, 1);
@@ -238,6 +319,20 @@ int Main() {
                  dir.c_str());
   }
   const PrepareReport& r = prepared.report;
+  if (from_scan) {
+    const ScanReport& s = scanned.scan;
+    const TemplateAlignment& a = s.alignment;
+    std::fprintf(stderr,
+                 "ivory_prepare: scan %d triangles, %d opening(s) closed (%d open edges); the %s "
+                 "template aligned in %d ICP iterations (best of %d initial orientations): RMS "
+                 "%.4f mm (scan to template %.4f, template to scan %.4f), scales %.4f / %.4f / "
+                 "%.4f (mesio-distal / axial / labio-lingual); its dentin cut at the opening: "
+                 "%d -> %d triangles, %d vertices pulled in (max %.4f mm outside)\n",
+                 s.scan_triangles, s.holes_closed, s.open_edges, ToothTypeName(type), a.iterations,
+                 a.candidates_tried, a.rms_mm, a.rms_scan_to_template_mm, a.rms_template_to_scan_mm,
+                 a.scale.x(), a.scale.y(), a.scale.z(), s.template_dentin_triangles,
+                 s.cut_dentin_triangles, s.dentin_vertices_outside, s.dentin_max_outside_mm);
+  }
   std::fprintf(stderr,
                "ivory_prepare: outer surface %d triangles (%d junction face pairs removed), "
                "dentin core %d triangles (%d vertices merged at folds); %d of %d dentin vertices "
@@ -279,7 +374,9 @@ int main(int argc, char** argv) {
   gflags::SetUsageMessage(
       "ivory_prepare --enamel_solid=FILE --dentin_solid=FILE [--pulp_solid=FILE] --out=DIR "
       "[--name=11] [--tooth_type=incisor] [--clearance=0.05] [--into=scene.json]: a tooth of an "
-      "ivory scene from segmented solids.");
+      "ivory scene from segmented solids; or ivory_prepare --outer_scan=FILE "
+      "--tooth_type=incisor|canine|premolar|molar [--close_holes] --out=DIR ...: from an outer "
+      "scan of the crown.");
   gflags::ParseCommandLineFlags(&argc, &argv, true);
   google::InitGoogleLogging(argv[0]);
   return ivory::Main();

@@ -26,12 +26,16 @@ double Orient(const Eigen::Vector3d& a, const Eigen::Vector3d& b, const Eigen::V
   return (b - a).cross(c - a).dot(d - a);
 }
 
-// Segment pq crosses the interior of triangle abc (strictly: touching is not crossing).
+// Segment pq crosses the interior of triangle abc (strictly: touching is not crossing). An
+// end within a billionth of the segment's length of the triangle's plane touches it: in a flat
+// region (a cut's cap) the orientations of coplanar points are rounding noise of either sign.
 bool SegmentCrossesTriangle(const Eigen::Vector3d& p, const Eigen::Vector3d& q,
                             const Eigen::Vector3d& a, const Eigen::Vector3d& b,
                             const Eigen::Vector3d& c) {
   const double dp = Orient(a, b, c, p), dq = Orient(a, b, c, q);
   if (!((dp > 0 && dq < 0) || (dp < 0 && dq > 0))) return false;
+  const double touching = 1e-9 * (b - a).cross(c - a).norm() * (q - p).norm();
+  if (std::abs(dp) <= touching || std::abs(dq) <= touching) return false;
   const double u = Orient(p, q, a, b), v = Orient(p, q, b, c), w = Orient(p, q, c, a);
   return (u > 0 && v > 0 && w > 0) || (u < 0 && v < 0 && w < 0);
 }

@@ -189,6 +189,7 @@ SurfacePoint SurfaceDistance::Query(const Eigen::Vector3d& p, double radius) con
   if (best_t < 0) return result;
   result.found = true;
   result.distance = best;
+  result.triangle = best_t;
   result.pseudo_normal = FeatureNormal(best_t, best_feature);
   result.inside = (p - result.closest).dot(result.pseudo_normal) <= 0;
   return result;

@@ -24,6 +24,7 @@ struct SurfacePoint {
   Eigen::Vector3d closest = Eigen::Vector3d::Zero();  // on the surface
   Eigen::Vector3d pseudo_normal = Eigen::Vector3d::Zero();  // outward unit pseudo-normal of
                                                             // the closest feature
+  int triangle = -1;                                        // the closest point's triangle
 };
 
 class SurfaceDistance {

@@ -1,0 +1,202 @@
+// ivory_prepare's scan path on ivory_synth's own teeth (test_scan.h): the dentin thrown away,
+// the crown cut open at a tilted gum line, moved and mildly stretched. The alignment recovers
+// the transform; the dentin carried in from the template keeps the clearance at every vertex,
+// passes the validator's nesting test and lies within 0.3 mm of the thrown-away one.
+#include "prepare/tooth_from_scan.h"
+
+#include <gtest/gtest.h>
+
+#include <algorithm>
+#include <limits>
+#include <map>
+
+#include "prepare/solid_check.h"
+#include "prepare/test_scan.h"
+#include "prepare/test_solids.h"
+#include "tests/test_util.h"
+
+namespace ivory {
+namespace {
+
+using test_scan::KnownTransform;
+using test_scan::MakeTestScan;
+using test_scan::TestScan;
+
+constexpr double kCutAxial = 0.5;  // mm above the cervical line
+
+double DistanceToMesh(const Eigen::Vector3d& p, const TriangleMesh& m) {
+  double best = std::numeric_limits<double>::infinity();
+  for (const Eigen::Vector3i& t : m.triangles) {
+    best = std::min(
+        best, PointTriangleDistance(p, m.positions[t[0]], m.positions[t[1]], m.positions[t[2]]));
+  }
+  return best;
+}
+
+struct Prepared {
+  TestScan truth;
+  ScannedTooth tooth;
+  ScanOptions options;
+  bool ok = false;
+  std::string error;
+};
+
+// One preparation per tooth type, shared by the tests.
+const Prepared& PrepareScan(ToothType type) {
+  static std::map<ToothType, Prepared>* cache = new std::map<ToothType, Prepared>;
+  auto it = cache->find(type);
+  if (it != cache->end()) return it->second;
+  Prepared& p = (*cache)[type];
+  p.truth = MakeTestScan(type, kCutAxial, KnownTransform());
+  const TempDir dir("prepare-scan");
+  const std::string path = dir / "scan.stl";
+  EXPECT_TRUE(test_solids::WriteBinaryStl(path, p.truth.open_scan));
+  p.options.close_holes = true;
+  p.ok = PrepareToothFromScan(path, type, p.options, &p.tooth, &p.error);
+  return p;
+}
+
+TEST(TemplateAlignmentTest, RecoversAKnownTransform) {
+  const Prepared& p = PrepareScan(ToothType::kCentralIncisor);
+  ASSERT_TRUE(p.ok) << p.error;
+  const TemplateAlignment& a = p.tooth.scan.alignment;
+  const KnownTransform k;
+  // The scan is the template's tooth at another tessellation: the residual is the chords'.
+  EXPECT_LT(a.rms_mm, 0.03);
+  EXPECT_GT(a.template_pairs, 1000);
+  for (int i = 0; i < 3; ++i) {
+    EXPECT_NEAR(a.scale[i] / k.scale[i], 1.0, 0.02) << "axis " << i << ": " << a.scale.transpose();
+  }
+  const double angle = Eigen::AngleAxisd(a.rotation * k.rotation.transpose()).angle();
+  EXPECT_LT(angle, 0.5 * M_PI / 180) << angle * 180 / M_PI << " degrees";
+  // Where it matters, on the crown: template points land where the known transform puts them.
+  const ToothShape shape = MakeTooth(ToothType::kCentralIncisor);
+  double worst = 0;
+  for (int v = 0; v < shape.enamel.num_vertices(); ++v) {
+    if (shape.enamel_axial[v] < kCutAxial) continue;
+    worst = std::max(
+        worst, (a.Apply(shape.enamel.positions[v]) - k.Apply(shape.enamel.positions[v])).norm());
+  }
+  EXPECT_LT(worst, 0.1);
+  std::printf(
+      "alignment: RMS %.4f mm, scales %.4f %.4f %.4f (true %.2f %.2f %.2f), rotation "
+      "off by %.3f deg, crown points off by at most %.4f mm, %d iterations\n",
+      a.rms_mm, a.scale.x(), a.scale.y(), a.scale.z(), k.scale.x(), k.scale.y(), k.scale.z(),
+      angle * 180 / M_PI, worst, a.iterations);
+}
+
+class ScanToothTest : public ::testing::TestWithParam<ToothType> {};
+
+TEST_P(ScanToothTest, DentinKeepsTheClearanceAndTheValidatorAccepts) {
+  const Prepared& p = PrepareScan(GetParam());
+  ASSERT_TRUE(p.ok) << p.error;
+  const TriangleMesh& outer = p.tooth.outer;
+  const TriangleMesh& core = p.tooth.core;
+  std::string why;
+  EXPECT_TRUE(IsClosedAndConsistentlyOriented(outer, &why)) << why;
+  EXPECT_TRUE(IsClosedAndConsistentlyOriented(core, &why)) << why;
+  EXPECT_TRUE(FindSelfIntersections(core, 1).empty());
+  EXPECT_EQ(p.tooth.scan.holes_closed, 1);
+  const double clearance = p.options.prepare.clearance_mm;
+  for (int v = 0; v < core.num_vertices(); ++v) {
+    ASSERT_GE(DistanceToMesh(core.positions[v], outer), clearance - 1e-9)
+        << "vertex " << v << " at " << core.positions[v].transpose();
+    ASSERT_TRUE(IsInside(outer, core.positions[v])) << "vertex " << v;
+  }
+  EXPECT_TRUE(IsNestedInside(core, outer, &why)) << why;
+}
+
+// The symmetric surface distance between the recovered dentin and the thrown-away one, over
+// the part of the crown the scan shows: vertices of either more than 0.5 mm above the plane
+// the dentin was cut at (the cut's flat cap has no counterpart in the full dentin, nor has
+// its root in a crown scan). Brute force, independent of the grids. The brief's 0.3 mm is
+// held by the maximum, the strictest of the usual measures (a mean or a 95th percentile
+// would let a local error of the carried dentin through); mean and 95th percentile printed.
+TEST_P(ScanToothTest, DentinIsWithinAThirdOfAMillimetreOfTheThrownAwayOne) {
+  const Prepared& p = PrepareScan(GetParam());
+  ASSERT_TRUE(p.ok) << p.error;
+  const ScanReport& s = p.tooth.scan;
+  ASSERT_GT(s.cut_normal.norm(), 0.5);
+  auto compared = [&](const Eigen::Vector3d& x) {
+    return s.cut_normal.dot(x) < s.cut_offset - 0.5;
+  };
+  std::vector<double> d;
+  int truth_compared = 0, truth_crown = 0;
+  for (int v = 0; v < p.truth.dentin.num_vertices(); ++v) {
+    const Eigen::Vector3d& x = p.truth.dentin.positions[v];
+    // Everything well above the gum line is compared (the region is not an empty one).
+    if (p.truth.dentin_axial[v] > kCutAxial + 1.5) ++truth_crown;
+    if (!compared(x)) continue;
+    if (p.truth.dentin_axial[v] > kCutAxial + 1.5) ++truth_compared;
+    d.push_back(DistanceToMesh(x, p.tooth.core));
+  }
+  EXPECT_EQ(truth_compared, truth_crown);
+  EXPECT_GT(truth_crown, 300);
+  for (const Eigen::Vector3d& x : p.tooth.core.positions) {
+    if (compared(x)) d.push_back(DistanceToMesh(x, p.truth.dentin));
+  }
+  std::sort(d.begin(), d.end());
+  double mean = 0;
+  for (double x : d) mean += x;
+  mean /= d.size();
+  const double p95 = d[size_t(0.95 * (d.size() - 1))];
+  std::printf(
+      "%s: dentin vs the thrown-away one over %zu vertices: mean %.4f, 95th percentile "
+      "%.4f, max %.4f mm; alignment RMS %.4f mm\n",
+      ToothTypeName(GetParam()), d.size(), mean, p95, d.back(), s.alignment.rms_mm);
+  EXPECT_LE(d.back(), 0.3);
+}
+
+INSTANTIATE_TEST_SUITE_P(Types, ScanToothTest,
+                         ::testing::Values(ToothType::kCentralIncisor, ToothType::kFirstMolar),
+                         [](const auto& info) { return std::string(ToothTypeName(info.param)); });
+
+TEST(ScanInputTest, AnOpenScanWithoutCloseHolesIsRefusedNamingTheOpening) {
+  const TestScan scan = MakeTestScan(ToothType::kCanine, kCutAxial, KnownTransform());
+  const TempDir dir("prepare-scan");
+  const std::string path = dir / "open_crown.ply";
+  ASSERT_TRUE(test_solids::WriteAsciiPly(path, scan.open_scan));
+  const int open = CountBadEdges(scan.open_scan).open;
+  ASSERT_GT(open, 0);
+  ScannedTooth tooth;
+  std::string error;
+  EXPECT_FALSE(PrepareToothFromScan(path, ToothType::kCanine, ScanOptions(), &tooth, &error));
+  EXPECT_NE(error.find(path), std::string::npos) << error;
+  EXPECT_NE(error.find("not closed: " + std::to_string(open) + " open edges"), std::string::npos)
+      << error;
+  EXPECT_NE(error.find("--close_holes"), std::string::npos) << error;
+}
+
+TEST(CloseHolesTest, EachOpeningGetsAFanAndTheScanIsASolid) {
+  const TestScan scan = MakeTestScan(ToothType::kFirstPremolar, kCutAxial, KnownTransform());
+  TriangleMesh closed = scan.open_scan;
+  // A second opening: one triangle of the crown removed.
+  closed.triangles.erase(closed.triangles.begin() + closed.num_triangles() / 2);
+  std::vector<std::vector<int>> loops;
+  std::string error;
+  ASSERT_TRUE(CloseHoles(&closed, &loops, &error)) << error;
+  ASSERT_EQ(loops.size(), 2u);
+  EXPECT_EQ(closed.num_vertices(), scan.open_scan.num_vertices() + 2);
+  EXPECT_EQ(CheckSolid("closed", closed), "");  // closed, outward, not self-intersecting
+}
+
+TEST(CutBelowPlaneTest, KeepsTheSideBelowAndCapsIt) {
+  // A box cut through its middle, and a tooth's dentin cut obliquely through vertices.
+  TriangleMesh kept;
+  std::string error;
+  ASSERT_TRUE(CutBelowPlane(MakeBox(Eigen::Vector3d::Zero(), Eigen::Vector3d::Constant(2)),
+                            Eigen::Vector3d::UnitZ(), 0.7, &kept, &error))
+      << error;
+  EXPECT_NEAR(SignedVolume(kept), 4 * 0.7, 1e-12);
+  const TriangleMesh dentin = MakeTooth(ToothType::kCanine).dentin;
+  const Eigen::Vector3d n = Eigen::Vector3d(0.2, -1, 0.3).normalized();
+  const double offset = n.dot(dentin.positions[dentin.num_vertices() / 2 + 5]);  // a vertex
+  ASSERT_TRUE(CutBelowPlane(dentin, n, offset, &kept, &error)) << error;
+  EXPECT_EQ(CheckSolid("cut", kept), "");
+  for (const Eigen::Vector3d& p : kept.positions) EXPECT_LE(n.dot(p), offset + 1e-9);
+  EXPECT_LT(SignedVolume(kept), SignedVolume(dentin));
+  EXPECT_GT(SignedVolume(kept), 0.2 * SignedVolume(dentin));
+}
+
+}  // namespace
+}  // namespace ivory
