@@ -106,6 +106,31 @@ TEST_P(ScanToothTest, DentinKeepsTheClearanceAndTheValidatorAccepts) {
   EXPECT_TRUE(IsNestedInside(core, outer, &why)) << why;
 }
 
+// A clearance larger than the template's enamel over the cervical third (0.35-0.6 mm): the
+// push must move the dentin there, and the clearance still holds at every vertex. (From 0.6
+// mm on, the push turns triangles over where the cut's cap meets the side, and says so.)
+TEST(ScanClearanceTest, AWideClearanceIsKeptByPushingTheDentin) {
+  const TestScan truth = MakeTestScan(ToothType::kCanine, kCutAxial, KnownTransform());
+  const TempDir dir("prepare-scan");
+  const std::string path = dir / "scan.obj";
+  std::string error;
+  ASSERT_TRUE(WriteObj(path, truth.open_scan, &error)) << error;
+  ScanOptions options;
+  options.close_holes = true;
+  options.prepare.clearance_mm = 0.55;
+  ScannedTooth tooth;
+  ASSERT_TRUE(PrepareToothFromScan(path, ToothType::kCanine, options, &tooth, &error)) << error;
+  EXPECT_GT(tooth.inset.vertices_moved, 20);
+  std::printf("clearance 0.55 mm: %d of %d dentin vertices moved, max %.3f mm\n",
+              tooth.inset.vertices_moved, tooth.inset.dentin_vertices,
+              tooth.inset.max_displacement_mm);
+  for (int v = 0; v < tooth.core.num_vertices(); ++v) {
+    ASSERT_GE(DistanceToMesh(tooth.core.positions[v], tooth.outer), 0.55 - 1e-9) << "vertex " << v;
+  }
+  std::string why;
+  EXPECT_TRUE(IsNestedInside(tooth.core, tooth.outer, &why)) << why;
+}
+
 // The symmetric surface distance between the recovered dentin and the thrown-away one, over
 // the part of the crown the scan shows: vertices of either more than 0.5 mm above the plane
 // the dentin was cut at (the cut's flat cap has no counterpart in the full dentin, nor has
