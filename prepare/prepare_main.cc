@@ -333,20 +333,23 @@ int Main() {
                  a.scale.x(), a.scale.y(), a.scale.z(), s.template_dentin_triangles,
                  s.cut_dentin_triangles, s.dentin_vertices_outside, s.dentin_max_outside_mm);
   }
+  char pulp[64];
+  std::snprintf(pulp, sizeof pulp, "; pulp filled %.3f mm^3", r.pulp_volume_mm3);
+  const std::string outer_note =
+      from_scan ? "the closed scan"
+                : std::to_string(r.junction_face_pairs) + " junction face pairs removed";
   std::fprintf(stderr,
-               "ivory_prepare: outer surface %d triangles (%d junction face pairs removed), "
-               "dentin core %d triangles (%d vertices merged at folds); %d of %d dentin vertices "
-               "moved (max %.4f mm, mean "
+               "ivory_prepare: outer surface %d triangles (%s), dentin core %d triangles (%d "
+               "vertices merged at folds); %d of %d dentin vertices moved (max %.4f mm, mean "
                "%.4f mm) for a clearance of %.4g mm: least enamel thickness %.4f -> %.4f mm, "
-               "largest increase %.4f mm; dentin volume %.3f -> %.3f mm^3 (%+.3f, %.2f%%; pulp "
-               "filled %.3f mm^3)\n",
-               prepared.outer.num_triangles(), r.junction_face_pairs, prepared.core.num_triangles(),
+               "largest increase %.4f mm; dentin volume %.3f -> %.3f mm^3 (%+.3f, %.2f%%%s)\n",
+               prepared.outer.num_triangles(), outer_note.c_str(), prepared.core.num_triangles(),
                r.vertices_merged, r.vertices_moved, r.dentin_vertices, r.max_displacement_mm,
                r.mean_displacement_mm, options.clearance_mm, r.min_thickness_before_mm,
                r.min_thickness_after_mm, r.max_thickness_increase_mm, r.dentin_filled_volume_mm3,
                r.dentin_core_volume_mm3, r.dentin_core_volume_mm3 - r.dentin_filled_volume_mm3,
                100 * (r.dentin_core_volume_mm3 / r.dentin_filled_volume_mm3 - 1),
-               r.pulp_volume_mm3);
+               from_scan ? "" : pulp);
   if (FLAGS_modes) {
     std::fprintf(stderr,
                  "ivory_prepare: dentin modes: weight 1 moves the crown by %.3f / %.3f / %.3f mm "

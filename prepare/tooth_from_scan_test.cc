@@ -41,20 +41,57 @@ struct Prepared {
   std::string error;
 };
 
-// One preparation per tooth type, shared by the tests.
-const Prepared& PrepareScan(ToothType type) {
-  static std::map<ToothType, Prepared>* cache = new std::map<ToothType, Prepared>;
-  auto it = cache->find(type);
+// One preparation per scanned tooth and template type, shared by the tests.
+const Prepared& PrepareScan(ToothType type, ToothType template_type) {
+  static auto* cache = new std::map<std::pair<ToothType, ToothType>, Prepared>;
+  auto it = cache->find({type, template_type});
   if (it != cache->end()) return it->second;
-  Prepared& p = (*cache)[type];
+  Prepared& p = (*cache)[{type, template_type}];
   p.truth = MakeTestScan(type, kCutAxial, KnownTransform());
   const TempDir dir("prepare-scan");
   const std::string path = dir / "scan.stl";
   EXPECT_TRUE(test_solids::WriteBinaryStl(path, p.truth.open_scan));
   p.options.close_holes = true;
-  p.ok = PrepareToothFromScan(path, type, p.options, &p.tooth, &p.error);
+  p.ok = PrepareToothFromScan(path, template_type, p.options, &p.tooth, &p.error);
   return p;
 }
+const Prepared& PrepareScan(ToothType type) { return PrepareScan(type, type); }
+
+// The symmetric surface distance between the recovered dentin and the thrown-away one, over
+// the part of the crown the scan shows: vertices of either more than 0.5 mm above the plane
+// the dentin was cut at (the cut's flat cap has no counterpart in the full dentin, nor has
+// its root in a crown scan). Brute force, independent of the grids. Sorted.
+std::vector<double> DentinDistances(const Prepared& p) {
+  const ScanReport& s = p.tooth.scan;
+  EXPECT_GT(s.cut_normal.norm(), 0.5);
+  auto compared = [&](const Eigen::Vector3d& x) {
+    return s.cut_normal.dot(x) < s.cut_offset - 0.5;
+  };
+  std::vector<double> d;
+  int truth_compared = 0, truth_crown = 0;
+  for (int v = 0; v < p.truth.dentin.num_vertices(); ++v) {
+    const Eigen::Vector3d& x = p.truth.dentin.positions[v];
+    // Everything well above the gum line is compared (the region is not an empty one).
+    if (p.truth.dentin_axial[v] > kCutAxial + 1.5) ++truth_crown;
+    if (!compared(x)) continue;
+    if (p.truth.dentin_axial[v] > kCutAxial + 1.5) ++truth_compared;
+    d.push_back(DistanceToMesh(x, p.tooth.core));
+  }
+  EXPECT_EQ(truth_compared, truth_crown);
+  EXPECT_GT(truth_crown, 300);
+  for (const Eigen::Vector3d& x : p.tooth.core.positions) {
+    if (compared(x)) d.push_back(DistanceToMesh(x, p.truth.dentin));
+  }
+  std::sort(d.begin(), d.end());
+  return d;
+}
+
+double Mean(const std::vector<double>& d) {
+  double sum = 0;
+  for (double x : d) sum += x;
+  return sum / d.size();
+}
+double Percentile95(const std::vector<double>& d) { return d[size_t(0.95 * (d.size() - 1))]; }
 
 TEST(TemplateAlignmentTest, RecoversAKnownTransform) {
   const Prepared& p = PrepareScan(ToothType::kCentralIncisor);
@@ -131,50 +168,56 @@ TEST(ScanClearanceTest, AWideClearanceIsKeptByPushingTheDentin) {
   EXPECT_TRUE(IsNestedInside(tooth.core, tooth.outer, &why)) << why;
 }
 
-// The symmetric surface distance between the recovered dentin and the thrown-away one, over
-// the part of the crown the scan shows: vertices of either more than 0.5 mm above the plane
-// the dentin was cut at (the cut's flat cap has no counterpart in the full dentin, nor has
-// its root in a crown scan). Brute force, independent of the grids. The brief's 0.3 mm is
-// held by the maximum, the strictest of the usual measures (a mean or a 95th percentile
-// would let a local error of the carried dentin through); mean and 95th percentile printed.
+// The brief's 0.3 mm is held by the maximum of DentinDistances, the strictest of the usual
+// measures (a mean or a 95th percentile would let a local error of the carried dentin
+// through); mean and 95th percentile printed.
 TEST_P(ScanToothTest, DentinIsWithinAThirdOfAMillimetreOfTheThrownAwayOne) {
   const Prepared& p = PrepareScan(GetParam());
   ASSERT_TRUE(p.ok) << p.error;
-  const ScanReport& s = p.tooth.scan;
-  ASSERT_GT(s.cut_normal.norm(), 0.5);
-  auto compared = [&](const Eigen::Vector3d& x) {
-    return s.cut_normal.dot(x) < s.cut_offset - 0.5;
-  };
-  std::vector<double> d;
-  int truth_compared = 0, truth_crown = 0;
-  for (int v = 0; v < p.truth.dentin.num_vertices(); ++v) {
-    const Eigen::Vector3d& x = p.truth.dentin.positions[v];
-    // Everything well above the gum line is compared (the region is not an empty one).
-    if (p.truth.dentin_axial[v] > kCutAxial + 1.5) ++truth_crown;
-    if (!compared(x)) continue;
-    if (p.truth.dentin_axial[v] > kCutAxial + 1.5) ++truth_compared;
-    d.push_back(DistanceToMesh(x, p.tooth.core));
-  }
-  EXPECT_EQ(truth_compared, truth_crown);
-  EXPECT_GT(truth_crown, 300);
-  for (const Eigen::Vector3d& x : p.tooth.core.positions) {
-    if (compared(x)) d.push_back(DistanceToMesh(x, p.truth.dentin));
-  }
-  std::sort(d.begin(), d.end());
-  double mean = 0;
-  for (double x : d) mean += x;
-  mean /= d.size();
-  const double p95 = d[size_t(0.95 * (d.size() - 1))];
+  const std::vector<double> d = DentinDistances(p);
+  ASSERT_FALSE(d.empty());
   std::printf(
       "%s: dentin vs the thrown-away one over %zu vertices: mean %.4f, 95th percentile "
       "%.4f, max %.4f mm; alignment RMS %.4f mm\n",
-      ToothTypeName(GetParam()), d.size(), mean, p95, d.back(), s.alignment.rms_mm);
+      ToothTypeName(GetParam()), d.size(), Mean(d), Percentile95(d), d.back(),
+      p.tooth.scan.alignment.rms_mm);
   EXPECT_LE(d.back(), 0.3);
 }
 
 INSTANTIATE_TEST_SUITE_P(Types, ScanToothTest,
                          ::testing::Values(ToothType::kCentralIncisor, ToothType::kFirstMolar),
                          [](const auto& info) { return std::string(ToothTypeName(info.param)); });
+
+// A scan of another tooth than the template (the lateral incisor under the central incisor's
+// template, the second premolar and molar under the first's): the dentin is the template's,
+// scaled, not the tooth's, so it is off by how much the teeth differ; still valid, and most
+// of it (95th percentile) within 0.3 mm, the mean within 0.15 mm.
+class OtherToothTest : public ::testing::TestWithParam<std::pair<ToothType, ToothType>> {};
+
+TEST_P(OtherToothTest, GetsTheTemplatesDentinValidAndClose) {
+  const Prepared& p = PrepareScan(GetParam().first, GetParam().second);
+  ASSERT_TRUE(p.ok) << p.error;
+  std::string why;
+  EXPECT_TRUE(IsNestedInside(p.tooth.core, p.tooth.outer, &why)) << why;
+  const std::vector<double> d = DentinDistances(p);
+  ASSERT_FALSE(d.empty());
+  const TemplateAlignment& a = p.tooth.scan.alignment;
+  std::printf(
+      "%s scan, %s template: RMS %.4f mm, scales %.3f %.3f %.3f; dentin vs the thrown-away "
+      "one: mean %.4f, 95th percentile %.4f, max %.4f mm\n",
+      ToothTypeName(GetParam().first), ToothTypeName(GetParam().second), a.rms_mm, a.scale.x(),
+      a.scale.y(), a.scale.z(), Mean(d), Percentile95(d), d.back());
+  EXPECT_LT(a.rms_mm, 0.1);
+  EXPECT_LE(Mean(d), 0.15);
+  EXPECT_LE(Percentile95(d), 0.3);
+}
+
+INSTANTIATE_TEST_SUITE_P(
+    Pairs, OtherToothTest,
+    ::testing::Values(std::make_pair(ToothType::kLateralIncisor, ToothType::kCentralIncisor),
+                      std::make_pair(ToothType::kSecondPremolar, ToothType::kFirstPremolar),
+                      std::make_pair(ToothType::kSecondMolar, ToothType::kFirstMolar)),
+    [](const auto& info) { return std::string(ToothTypeName(info.param.first)); });
 
 TEST(ScanInputTest, AnOpenScanWithoutCloseHolesIsRefusedNamingTheOpening) {
   const TestScan scan = MakeTestScan(ToothType::kCanine, kCutAxial, KnownTransform());
