@@ -680,7 +680,9 @@ bool PrepareToothFromScan(const std::string& scan_path, ToothType type, const Sc
   }
   tooth->outer = scan;
   if (!InsetDentin(scan, dentin, po, &tooth->core, &tooth->inset, error)) {
-    *error = scan_path + ": the template's dentin in the scan: " + *error;
+    *error = scan_path + ": the template's dentin in the scan: " + *error + " (the " +
+             ToothTypeName(type) + " template fits the scan to an RMS of " + Number(a.rms_mm) +
+             " mm: is --tooth_type right?)";
     return false;
   }
   tooth->inset.enamel_triangles = scan.num_triangles();
