@@ -122,6 +122,35 @@ TEST(TemplateAlignmentTest, RecoversAKnownTransform) {
       angle * 180 / M_PI, worst, a.iterations);
 }
 
+// Turned far (150 degrees about an oblique axis) and stretched the other way: the initial
+// orientations from the principal axes, not a small-angle start, find it.
+TEST(TemplateAlignmentTest, RecoversALargeRotation) {
+  KnownTransform k;
+  k.rotation = Eigen::AngleAxisd(150 * M_PI / 180, Eigen::Vector3d(-1, 0.5, 2).normalized())
+                   .toRotationMatrix();
+  k.scale = Eigen::Vector3d(0.94, 1.05, 0.97);
+  k.translation = Eigen::Vector3d(-20, 3, 11);
+  const TestScan truth = MakeTestScan(ToothType::kFirstPremolar, kCutAxial, k);
+  const TempDir dir("prepare-scan");
+  const std::string path = dir / "scan.stl";
+  ASSERT_TRUE(test_solids::WriteBinaryStl(path, truth.open_scan));
+  ScanOptions options;
+  options.close_holes = true;
+  ScannedTooth tooth;
+  std::string error;
+  ASSERT_TRUE(PrepareToothFromScan(path, ToothType::kFirstPremolar, options, &tooth, &error))
+      << error;
+  const TemplateAlignment& a = tooth.scan.alignment;
+  EXPECT_LT(a.rms_mm, 0.03);
+  for (int i = 0; i < 3; ++i) {
+    EXPECT_NEAR(a.scale[i] / k.scale[i], 1.0, 0.02) << "axis " << i << ": " << a.scale.transpose();
+  }
+  const double angle = Eigen::AngleAxisd(a.rotation * k.rotation.transpose()).angle();
+  EXPECT_LT(angle, 0.5 * M_PI / 180) << angle * 180 / M_PI << " degrees";
+  std::printf("150 degrees: RMS %.4f mm, scales %.4f %.4f %.4f, rotation off by %.3f deg\n",
+              a.rms_mm, a.scale.x(), a.scale.y(), a.scale.z(), angle * 180 / M_PI);
+}
+
 class ScanToothTest : public ::testing::TestWithParam<ToothType> {};
 
 TEST_P(ScanToothTest, DentinKeepsTheClearanceAndTheValidatorAccepts) {
