@@ -9,17 +9,22 @@
 #include <unordered_map>
 
 namespace ivory {
-namespace {
 
-uint64_t EdgeKey(int a, int b) {
-  return (uint64_t(uint32_t(std::min(a, b))) << 32) | uint32_t(std::max(a, b));
-}
-
-std::string Number(double v) {
+std::string FormatNumber(double v) {
   char buf[32];
   std::snprintf(buf, sizeof buf, "%.4g", v);
   return buf;
 }
+
+std::string FormatPoint(const Eigen::Vector3d& p) {
+  return "(" + FormatNumber(p.x()) + ", " + FormatNumber(p.y()) + ", " + FormatNumber(p.z()) + ")";
+}
+
+uint64_t UndirectedEdgeKey(int a, int b) {
+  return (uint64_t(uint32_t(std::min(a, b))) << 32) | uint32_t(std::max(a, b));
+}
+
+namespace {
 
 double Orient(const Eigen::Vector3d& a, const Eigen::Vector3d& b, const Eigen::Vector3d& c,
               const Eigen::Vector3d& d) {
@@ -61,7 +66,7 @@ EdgeCounts CountBadEdges(const TriangleMesh& mesh) {
   for (const Eigen::Vector3i& t : mesh.triangles) {
     for (int k = 0; k < 3; ++k) {
       const int a = t[k], b = t[(k + 1) % 3];
-      Use& u = edges[EdgeKey(a, b)];
+      Use& u = edges[UndirectedEdgeKey(a, b)];
       ++u.count;
       u.forward += a < b;
     }
@@ -202,13 +207,13 @@ std::string CheckSolid(const std::string& path, const TriangleMesh& mesh,
     } else if (extent / 1000 >= options.min_extent_mm && extent / 1000 <= options.max_extent_mm) {
       units = "; it looks like micrometres: scale by 0.001 (--scale=0.001)";
     }
-    return path + ": units: the largest extent of its bounding box is " + Number(extent) +
-           " but a tooth is 5-30 mm long (accepted: " + Number(options.min_extent_mm) + "-" +
-           Number(options.max_extent_mm) + " mm)" + units;
+    return path + ": units: the largest extent of its bounding box is " + FormatNumber(extent) +
+           " but a tooth is 5-30 mm long (accepted: " + FormatNumber(options.min_extent_mm) + "-" +
+           FormatNumber(options.max_extent_mm) + " mm)" + units;
   }
   const double volume = SignedVolume(mesh);
   if (!(volume > 0)) {
-    return path + ": inverted: signed volume " + Number(volume) +
+    return path + ": inverted: signed volume " + FormatNumber(volume) +
            " mm^3 is not positive (the triangles face inward; flip their winding)";
   }
   if (options.check_self_intersections) {

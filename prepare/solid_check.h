@@ -4,12 +4,20 @@
 #ifndef IVORY_PREPARE_SOLID_CHECK_H_
 #define IVORY_PREPARE_SOLID_CHECK_H_
 
+#include <Eigen/Core>
+#include <cstdint>
 #include <string>
 #include <vector>
 
 #include "data/mesh.h"
 
 namespace ivory {
+
+// The prepare module's shared small helpers: a number as the messages print it (%.4g), a
+// point as "(x, y, z)", and an undirected edge's hash key.
+std::string FormatNumber(double v);
+std::string FormatPoint(const Eigen::Vector3d& p);
+uint64_t UndirectedEdgeKey(int a, int b);
 
 struct EdgeCounts {
   int open = 0;          // used by one triangle

@@ -6,14 +6,17 @@
 #define IVORY_PREPARE_TEST_SOLIDS_H_
 
 #include <Eigen/Geometry>
+#include <algorithm>
 #include <cmath>
 #include <cstdint>
 #include <cstdio>
 #include <fstream>
+#include <limits>
 #include <string>
 #include <vector>
 
 #include "data/mesh.h"
+#include "data/tooth_geometry.h"
 
 namespace ivory {
 namespace test_solids {
@@ -194,6 +197,16 @@ inline bool WriteAsciiPly(const std::string& path, const TriangleMesh& m) {
     std::fprintf(f, "%.9g %.9g %.9g\n", p.x(), p.y(), p.z());
   for (const Eigen::Vector3i& t : m.triangles) std::fprintf(f, "3 %d %d %d\n", t[0], t[1], t[2]);
   return std::fclose(f) == 0;
+}
+
+// Brute-force distance from p to the mesh (the reference the tests hold the grids to).
+inline double DistanceToMesh(const Eigen::Vector3d& p, const TriangleMesh& m) {
+  double best = std::numeric_limits<double>::infinity();
+  for (const Eigen::Vector3i& t : m.triangles) {
+    best = std::min(
+        best, PointTriangleDistance(p, m.positions[t[0]], m.positions[t[1]], m.positions[t[2]]));
+  }
+  return best;
 }
 
 }  // namespace test_solids

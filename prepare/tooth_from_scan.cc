@@ -22,20 +22,6 @@ namespace {
 // template's fault to be repaired by pulling it in: the scan is not the crown it should be.
 constexpr double kMaxPullInMm = 1.0;
 
-std::string Number(double v) {
-  char buf[32];
-  std::snprintf(buf, sizeof buf, "%.4g", v);
-  return buf;
-}
-
-std::string Point(const Eigen::Vector3d& p) {
-  return "(" + Number(p.x()) + ", " + Number(p.y()) + ", " + Number(p.z()) + ")";
-}
-
-uint64_t EdgeKey(int a, int b) {
-  return (uint64_t(uint32_t(std::min(a, b))) << 32) | uint32_t(std::max(a, b));
-}
-
 // The closest point on `surface` within `max_radius`, searched in growing radii (the grid's
 // cells suit the smallest, so near points are found quickly and far ones still are).
 SurfacePoint Nearest(const SurfaceDistance& surface, const Eigen::Vector3d& p, double max_radius) {
@@ -280,7 +266,7 @@ bool BoundaryLoops(const TriangleMesh& mesh, std::vector<std::vector<int>>* loop
                    std::string* error) {
   std::unordered_map<uint64_t, int> uses;
   for (const Eigen::Vector3i& t : mesh.triangles) {
-    for (int k = 0; k < 3; ++k) ++uses[EdgeKey(t[k], t[(k + 1) % 3])];
+    for (int k = 0; k < 3; ++k) ++uses[UndirectedEdgeKey(t[k], t[(k + 1) % 3])];
   }
   std::unordered_map<int, int> next;  // open edge a -> b, as its triangle traverses it
   std::vector<int> starts;
@@ -288,11 +274,11 @@ bool BoundaryLoops(const TriangleMesh& mesh, std::vector<std::vector<int>>* loop
   for (const Eigen::Vector3i& t : mesh.triangles) {
     for (int k = 0; k < 3; ++k) {
       const int a = t[k], b = t[(k + 1) % 3];
-      const int u = uses[EdgeKey(a, b)];
+      const int u = uses[UndirectedEdgeKey(a, b)];
       if (u > 2) ++non_manifold;
       if (u != 1) continue;
       if (!next.emplace(a, b).second) {
-        *error = "vertex " + std::to_string(a) + " at " + Point(mesh.positions[a]) +
+        *error = "vertex " + std::to_string(a) + " at " + FormatPoint(mesh.positions[a]) +
                  " has two open edges leaving it (the surface pinches there)";
         return false;
       }
@@ -315,14 +301,14 @@ bool BoundaryLoops(const TriangleMesh& mesh, std::vector<std::vector<int>>* loop
       const auto it = next.find(v);
       if (it == next.end()) {
         *error = "the open edges end at vertex " + std::to_string(v) + " at " +
-                 Point(mesh.positions[v]) + " (inconsistently oriented triangles there)";
+                 FormatPoint(mesh.positions[v]) + " (inconsistently oriented triangles there)";
         return false;
       }
       v = it->second;
     }
     if (v != start) {
-      *error =
-          "two openings meet at vertex " + std::to_string(v) + " at " + Point(mesh.positions[v]);
+      *error = "two openings meet at vertex " + std::to_string(v) + " at " +
+               FormatPoint(mesh.positions[v]);
       return false;
     }
     loops->push_back(std::move(loop));
@@ -368,7 +354,7 @@ bool CutBelowPlane(const TriangleMesh& mesh, const Eigen::Vector3d& normal, doub
   }
   std::unordered_map<uint64_t, int> cut_vertex;
   auto cut = [&](int a, int b) {
-    const auto [it, inserted] = cut_vertex.emplace(EdgeKey(a, b), work.num_vertices());
+    const auto [it, inserted] = cut_vertex.emplace(UndirectedEdgeKey(a, b), work.num_vertices());
     if (inserted) {
       const double s = d[a] / (d[a] - d[b]);
       Eigen::Vector3d p = work.positions[a] + s * (work.positions[b] - work.positions[a]);
@@ -418,7 +404,7 @@ bool CutBelowPlane(const TriangleMesh& mesh, const Eigen::Vector3d& normal, doub
     }
     std::vector<std::array<int, 3>> tris;
     if (!(area > 0) || !EarClip(pts, &tris)) {
-      *error = "the cut's section through " + Point(work.positions[loop[0]]) +
+      *error = "the cut's section through " + FormatPoint(work.positions[loop[0]]) +
                " is not a simple polygon";
       return false;
     }
@@ -537,11 +523,11 @@ bool PrepareToothFromScan(const std::string& scan_path, ToothType type, const Sc
                           ScannedTooth* tooth, std::string* error) {
   const PrepareOptions& po = options.prepare;
   if (!(po.clearance_mm > 0)) {
-    *error = "--clearance=" + Number(po.clearance_mm) + ": must be > 0 mm";
+    *error = "--clearance=" + FormatNumber(po.clearance_mm) + ": must be > 0 mm";
     return false;
   }
   if (!(po.scale > 0) || !std::isfinite(po.scale)) {
-    *error = "--scale=" + Number(po.scale) + ": must be a positive number";
+    *error = "--scale=" + FormatNumber(po.scale) + ": must be a positive number";
     return false;
   }
   TriangleMesh scan;
@@ -671,8 +657,8 @@ bool PrepareToothFromScan(const std::string& scan_path, ToothType type, const Sc
     }
     if (report.dentin_max_outside_mm > kMaxPullInMm) {
       *error = scan_path + ": the aligned " + ToothTypeName(type) + " template's dentin lies " +
-               Number(report.dentin_max_outside_mm) + " mm outside the scan at " +
-               Point(dentin.positions[worst]) + " (" +
+               FormatNumber(report.dentin_max_outside_mm) + " mm outside the scan at " +
+               FormatPoint(dentin.positions[worst]) + " (" +
                std::to_string(report.dentin_vertices_outside) +
                " vertices outside): is it a scan of a crown of this type, open at the gum line?";
       return false;
@@ -681,8 +667,8 @@ bool PrepareToothFromScan(const std::string& scan_path, ToothType type, const Sc
   tooth->outer = scan;
   if (!InsetDentin(scan, dentin, po, &tooth->core, &tooth->inset, error)) {
     *error = scan_path + ": the template's dentin in the scan: " + *error + " (the " +
-             ToothTypeName(type) + " template fits the scan to an RMS of " + Number(a.rms_mm) +
-             " mm: is --tooth_type right?)";
+             ToothTypeName(type) + " template fits the scan to an RMS of " +
+             FormatNumber(a.rms_mm) + " mm: is --tooth_type right?)";
     return false;
   }
   tooth->inset.enamel_triangles = scan.num_triangles();

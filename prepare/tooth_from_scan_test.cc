@@ -20,18 +20,10 @@ namespace {
 
 using test_scan::KnownTransform;
 using test_scan::MakeTestScan;
+using test_solids::DistanceToMesh;
 using test_scan::TestScan;
 
 constexpr double kCutAxial = 0.5;  // mm above the cervical line
-
-double DistanceToMesh(const Eigen::Vector3d& p, const TriangleMesh& m) {
-  double best = std::numeric_limits<double>::infinity();
-  for (const Eigen::Vector3i& t : m.triangles) {
-    best = std::min(
-        best, PointTriangleDistance(p, m.positions[t[0]], m.positions[t[1]], m.positions[t[2]]));
-  }
-  return best;
-}
 
 struct Prepared {
   TestScan truth;

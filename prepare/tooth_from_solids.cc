@@ -15,16 +15,6 @@
 namespace ivory {
 namespace {
 
-std::string Number(double v) {
-  char buf[32];
-  std::snprintf(buf, sizeof buf, "%.4g", v);
-  return buf;
-}
-
-std::string Point(const Eigen::Vector3d& p) {
-  return "(" + Number(p.x()) + ", " + Number(p.y()) + ", " + Number(p.z()) + ")";
-}
-
 // Welds points closer than `tolerance` (the first occurrence is kept) through a hash grid of
 // cells of that size; returns the index of each input point in *unique.
 std::vector<int> WeldPoints(const std::vector<Eigen::Vector3d>& points, double tolerance,
@@ -132,7 +122,7 @@ bool OuterSurfaceOfUnion(const TriangleMesh& enamel, const TriangleMesh& dentin,
   }
   if (degenerate > 0) {
     *error = std::to_string(degenerate) + " triangles collapse when vertices closer than " +
-             Number(weld_tolerance) + " mm are welded (lower --weld_tolerance)";
+             FormatNumber(weld_tolerance) + " mm are welded (lower --weld_tolerance)";
     return false;
   }
   auto same_cycle = [&](int s, int t) {  // s traverses t's vertices in the same cyclic order
@@ -151,8 +141,8 @@ bool OuterSurfaceOfUnion(const TriangleMesh& enamel, const TriangleMesh& dentin,
       ++*junction_pairs;
     } else if (faces.size() > 1) {
       *error = std::to_string(faces.size()) + " triangles of the two solids lie on the vertices " +
-               Point(all.positions[key[0]]) + ", " + Point(all.positions[key[1]]) + ", " +
-               Point(all.positions[key[2]]) +
+               FormatPoint(all.positions[key[0]]) + ", " + FormatPoint(all.positions[key[1]]) +
+               ", " + FormatPoint(all.positions[key[2]]) +
                " with the same orientation: the solids overlap instead of meeting at a junction";
       return false;
     }
@@ -166,7 +156,7 @@ bool OuterSurfaceOfUnion(const TriangleMesh& enamel, const TriangleMesh& dentin,
   const EdgeCounts edges = CountBadEdges(*outer);
   if (*junction_pairs == 0) {
     *error = "the enamel and dentin solids share no face (no coincident vertices within " +
-             Number(weld_tolerance) +
+             FormatNumber(weld_tolerance) +
              " mm): they must meet at the dentin-enamel junction with the same vertices";
     return false;
   }
@@ -200,8 +190,8 @@ bool OuterSurfaceOfUnion(const TriangleMesh& enamel, const TriangleMesh& dentin,
   }
   const double volume = SignedVolume(*outer);
   if (!(volume > 0)) {
-    *error =
-        "the boundary of enamel ∪ dentin has signed volume " + Number(volume) + " (not outward)";
+    *error = "the boundary of enamel ∪ dentin has signed volume " + FormatNumber(volume) +
+             " (not outward)";
     return false;
   }
   return true;
@@ -264,10 +254,10 @@ bool PushInward(const SurfaceDistance& surface, const TriangleMesh& mesh,
     }
     if (too_close == 0) return true;
     if (pass >= options.max_iterations) {
-      *error = "the clearance of " + Number(clearance) + " mm cannot be reached: after " +
+      *error = "the clearance of " + FormatNumber(clearance) + " mm cannot be reached: after " +
                std::to_string(pass) + " passes " + std::to_string(too_close) +
                " dentin vertices are still too close, e.g. vertex " + std::to_string(worst) +
-               " at " + Point(p0[worst]) + " (" + Number(s[worst]) +
+               " at " + FormatPoint(p0[worst]) + " (" + FormatNumber(s[worst]) +
                " mm inside); is the dentin thinner than twice the clearance there?";
       return false;
     }
@@ -390,9 +380,9 @@ bool InsetDentin(const TriangleMesh& outer, const TriangleMesh& dentin,
     if (folded.empty()) break;
     if (round >= options.fold_repair_rounds) {
       const Eigen::Vector3i& f = work.triangles[folded[0]];
-      *error = "moving the dentin " + Number(clearance) + " mm inward turns " +
+      *error = "moving the dentin " + FormatNumber(clearance) + " mm inward turns " +
                std::to_string(folded.size()) + " triangles over, e.g. near " +
-               Point(work.positions[f[0]]) +
+               FormatPoint(work.positions[f[0]]) +
                ": the dentin is too thin or too finely folded there for this clearance";
       return false;
     }
@@ -440,8 +430,9 @@ bool InsetDentin(const TriangleMesh& outer, const TriangleMesh& dentin,
   }
   const auto crossings = FindSelfIntersections(*core, 1);
   if (!crossings.empty()) {
-    *error = "moving the dentin " + Number(clearance) + " mm inward makes it cross itself near " +
-             Point(core->positions[core->triangles[crossings[0].first][0]]) +
+    *error = "moving the dentin " + FormatNumber(clearance) +
+             " mm inward makes it cross itself near " +
+             FormatPoint(core->positions[core->triangles[crossings[0].first][0]]) +
              " (the dentin is thinner than twice the clearance there)";
     return false;
   }
@@ -478,11 +469,11 @@ bool PrepareToothFromSolids(const std::string& enamel_path, const std::string& d
                             const std::string& pulp_path, const PrepareOptions& options,
                             PreparedTooth* tooth, std::string* error) {
   if (!(options.clearance_mm > 0)) {
-    *error = "--clearance=" + Number(options.clearance_mm) + ": must be > 0 mm";
+    *error = "--clearance=" + FormatNumber(options.clearance_mm) + ": must be > 0 mm";
     return false;
   }
   if (!(options.scale > 0) || !std::isfinite(options.scale)) {
-    *error = "--scale=" + Number(options.scale) + ": must be a positive number";
+    *error = "--scale=" + FormatNumber(options.scale) + ": must be a positive number";
     return false;
   }
   TriangleMesh enamel, dentin_solid;
@@ -505,7 +496,7 @@ bool PrepareToothFromSolids(const std::string& enamel_path, const std::string& d
     const double v = SignedVolume(shells[i]);
     if (v > 0) {
       *error = dentin_path + ": " + std::to_string(shells.size()) + " separate pieces: shell " +
-               std::to_string(i) + " (" + Number(v) +
+               std::to_string(i) + " (" + FormatNumber(v) +
                " mm^3) is a second solid, not a cavity; give one dentin per file";
       return false;
     }
@@ -525,8 +516,9 @@ bool PrepareToothFromSolids(const std::string& enamel_path, const std::string& d
     const int step = std::max(1, pulp.num_vertices() / 200);
     for (int v = 0; v < pulp.num_vertices(); v += step) {
       if (!IsInside(dentin, pulp.positions[v])) {
-        *error = pulp_path + ": vertex " + std::to_string(v) + " at " + Point(pulp.positions[v]) +
-                 " is outside the dentin solid " + dentin_path + " (is it the pulp of this tooth?)";
+        *error = pulp_path + ": vertex " + std::to_string(v) + " at " +
+                 FormatPoint(pulp.positions[v]) + " is outside the dentin solid " + dentin_path +
+                 " (is it the pulp of this tooth?)";
         return false;
       }
     }

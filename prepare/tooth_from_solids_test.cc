@@ -17,15 +17,6 @@ namespace {
 
 using namespace test_solids;
 
-double DistanceToMesh(const Eigen::Vector3d& p, const TriangleMesh& m) {
-  double best = std::numeric_limits<double>::infinity();
-  for (const Eigen::Vector3i& t : m.triangles) {
-    best = std::min(
-        best, PointTriangleDistance(p, m.positions[t[0]], m.positions[t[1]], m.positions[t[2]]));
-  }
-  return best;
-}
-
 class FromSolidsTest : public ::testing::Test {
  protected:
   static void SetUpTestSuite() {
