@@ -446,49 +446,56 @@ bool AlignTemplate(const TriangleMesh& scan, const std::vector<char>& scan_usabl
   const SurfaceDistance scan_distance(scan, 0.5);
   problem.scan_distance = &scan_distance;
 
-  // The template's crown: its triangles, extents along the canonical axes, moments.
-  std::vector<char> crown_triangle(template_outer.num_triangles(), 0);
-  for (int t = 0; t < template_outer.num_triangles(); ++t) {
-    const Eigen::Vector3i& f = template_outer.triangles[t];
-    crown_triangle[t] = template_crown[f[0]] && template_crown[f[1]] && template_crown[f[2]];
-  }
-  Eigen::Vector3d crown_lo = Eigen::Vector3d::Constant(1e300), crown_hi = -crown_lo;
-  for (int v = 0; v < template_outer.num_vertices(); ++v) {
-    if (!template_crown[v]) continue;
-    crown_lo = crown_lo.cwiseMin(template_outer.positions[v]);
-    crown_hi = crown_hi.cwiseMax(template_outer.positions[v]);
-  }
-  const Moments ms = AreaMoments(scan, scan_usable),
-                mt = AreaMoments(template_outer, crown_triangle);
-
   // Initial orientations: the template's principal axes onto the scan's, every proper signed
   // permutation (the crown's axes need not be ordered alike: a molar's is shorter than wide);
   // scales from the bounding extents along the template's canonical axes; centroids matched.
+  // The extents and moments are the template crown's when the scan is open at the gum line. A
+  // scan without an opening may be a crown closed by the scanner's software or a whole tooth
+  // (an outer surface from micro-CT): both hypotheses start, and the score chooses — the
+  // crown's extents put on a whole tooth start it at about twice its length (stop 10's closed
+  // incisor ended at an RMS of 0.28 mm and a labio-lingual scale of 0.86).
+  const Moments ms = AreaMoments(scan, scan_usable);
   std::vector<TemplateAlignment> candidates;
-  int order[3] = {0, 1, 2};
-  do {
-    for (int signs = 0; signs < 8; ++signs) {
-      Eigen::Matrix3d q = Eigen::Matrix3d::Zero();
-      for (int i = 0; i < 3; ++i) q(order[i], i) = (signs >> i) & 1 ? -1 : 1;
-      TemplateAlignment a;
-      a.rotation = ms.axes * q * mt.axes.transpose();
-      if (a.rotation.determinant() < 0) continue;
-      if (occlusal.norm() > 0 && (a.rotation * -Eigen::Vector3d::UnitY()).dot(occlusal) < 0.5) {
-        continue;
-      }
-      for (int k = 0; k < 3; ++k) {
-        const Eigen::Vector3d axis = a.rotation.col(k);
-        double smin = 1e300, smax = -1e300;
-        for (const Eigen::Vector3d& p : problem.scan_points) {
-          smin = std::min(smin, axis.dot(p));
-          smax = std::max(smax, axis.dot(p));
-        }
-        a.scale[k] = (smax - smin) / std::max(crown_hi[k] - crown_lo[k], 1e-9);
-      }
-      a.translation = ms.mean - a.rotation * a.scale.cwiseProduct(mt.mean);
-      candidates.push_back(a);
+  auto add_candidates = [&](const std::vector<char>& part) {
+    std::vector<char> part_triangle(template_outer.num_triangles(), 0);
+    for (int t = 0; t < template_outer.num_triangles(); ++t) {
+      const Eigen::Vector3i& f = template_outer.triangles[t];
+      part_triangle[t] = part[f[0]] && part[f[1]] && part[f[2]];
     }
-  } while (std::next_permutation(order, order + 3));
+    Eigen::Vector3d part_lo = Eigen::Vector3d::Constant(1e300), part_hi = -part_lo;
+    for (int v = 0; v < template_outer.num_vertices(); ++v) {
+      if (!part[v]) continue;
+      part_lo = part_lo.cwiseMin(template_outer.positions[v]);
+      part_hi = part_hi.cwiseMax(template_outer.positions[v]);
+    }
+    const Moments mt = AreaMoments(template_outer, part_triangle);
+    int order[3] = {0, 1, 2};
+    do {
+      for (int signs = 0; signs < 8; ++signs) {
+        Eigen::Matrix3d q = Eigen::Matrix3d::Zero();
+        for (int i = 0; i < 3; ++i) q(order[i], i) = (signs >> i) & 1 ? -1 : 1;
+        TemplateAlignment a;
+        a.rotation = ms.axes * q * mt.axes.transpose();
+        if (a.rotation.determinant() < 0) continue;
+        if (occlusal.norm() > 0 && (a.rotation * -Eigen::Vector3d::UnitY()).dot(occlusal) < 0.5) {
+          continue;
+        }
+        for (int k = 0; k < 3; ++k) {
+          const Eigen::Vector3d axis = a.rotation.col(k);
+          double smin = 1e300, smax = -1e300;
+          for (const Eigen::Vector3d& p : problem.scan_points) {
+            smin = std::min(smin, axis.dot(p));
+            smax = std::max(smax, axis.dot(p));
+          }
+          a.scale[k] = (smax - smin) / std::max(part_hi[k] - part_lo[k], 1e-9);
+        }
+        a.translation = ms.mean - a.rotation * a.scale.cwiseProduct(mt.mean);
+        candidates.push_back(a);
+      }
+    } while (std::next_permutation(order, order + 3));
+  };
+  add_candidates(template_crown);
+  if (occlusal.norm() == 0) add_candidates(std::vector<char>(template_outer.num_vertices(), 1));
 
   double best_score = std::numeric_limits<double>::infinity();
   TemplateAlignment best;

@@ -74,7 +74,9 @@ struct AlignOptions {
 // rims, where the template's root would find its closest points). template_crown marks the
 // template's crown vertices (the initial extents and principal axes are the crown's).
 // `occlusal`, when not zero, is the direction from the opening to the crown: the
-// orientations that put the template's crown the other way are not tried.
+// orientations that put the template's crown the other way are not tried. When it is zero (a
+// scan without an opening: a closed crown, or a whole tooth), the whole template's extents and
+// axes start too, and the best fit of either kind is kept.
 bool AlignTemplate(const TriangleMesh& scan, const std::vector<char>& scan_usable,
                    const TriangleMesh& template_outer, const std::vector<char>& template_crown,
                    const Eigen::Vector3d& occlusal, const AlignOptions& options,

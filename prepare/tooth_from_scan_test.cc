@@ -20,8 +20,8 @@ namespace {
 
 using test_scan::KnownTransform;
 using test_scan::MakeTestScan;
-using test_solids::DistanceToMesh;
 using test_scan::TestScan;
+using test_solids::DistanceToMesh;
 
 constexpr double kCutAxial = 0.5;  // mm above the cervical line
 
@@ -141,6 +141,55 @@ TEST(TemplateAlignmentTest, RecoversALargeRotation) {
   EXPECT_LT(angle, 0.5 * M_PI / 180) << angle * 180 / M_PI << " degrees";
   std::printf("150 degrees: RMS %.4f mm, scales %.4f %.4f %.4f, rotation off by %.3f deg\n",
               a.rms_mm, a.scale.x(), a.scale.y(), a.scale.z(), angle * 180 / M_PI);
+}
+
+// A scan without an opening — here the whole tooth, crown and root, as a micro-CT outer
+// surface or a closed scan gives it — at another tessellation, moved and stretched. The
+// crown's extents alone would start the template at about twice the tooth's length (stop 10:
+// RMS 0.28 mm, a labio-lingual scale 14 % off); the whole template's start finds it.
+TEST(TemplateAlignmentTest, AlignsAClosedScanOfTheWholeTooth) {
+  const KnownTransform k;
+  ToothShapeOptions o;
+  o.rings = 40;
+  o.segments = 40;
+  const ToothShape shape = MakeTooth(ToothType::kCentralIncisor, o);
+  TriangleMesh scan = shape.enamel, dentin = shape.dentin;
+  scan.uvs.clear();
+  for (Eigen::Vector3d& p : scan.positions) p = k.Apply(p);
+  for (Eigen::Vector3d& p : dentin.positions) p = k.Apply(p);
+  const TempDir dir("prepare-scan");
+  const std::string path = dir / "closed.stl";
+  ASSERT_TRUE(test_solids::WriteBinaryStl(path, scan));
+  ScanOptions options;  // no --close_holes: there is nothing to close
+  ScannedTooth tooth;
+  std::string error;
+  ASSERT_TRUE(PrepareToothFromScan(path, ToothType::kCentralIncisor, options, &tooth, &error))
+      << error;
+  const TemplateAlignment& a = tooth.scan.alignment;
+  EXPECT_EQ(tooth.scan.holes_closed, 0);
+  EXPECT_EQ(a.candidates_tried, 48);
+  EXPECT_LT(a.rms_mm, 0.03);
+  for (int i = 0; i < 3; ++i) {
+    EXPECT_NEAR(a.scale[i] / k.scale[i], 1.0, 0.02) << "axis " << i << ": " << a.scale.transpose();
+  }
+  const double angle = Eigen::AngleAxisd(a.rotation * k.rotation.transpose()).angle();
+  EXPECT_LT(angle, 0.5 * M_PI / 180) << angle * 180 / M_PI << " degrees";
+  std::string why;
+  EXPECT_TRUE(IsNestedInside(tooth.core, tooth.outer, &why)) << why;
+  // Nothing is cut: the whole dentin is compared, both ways.
+  EXPECT_EQ(tooth.scan.cut_normal.norm(), 0);
+  double worst = 0;
+  for (const Eigen::Vector3d& x : dentin.positions) {
+    worst = std::max(worst, DistanceToMesh(x, tooth.core));
+  }
+  for (const Eigen::Vector3d& x : tooth.core.positions) {
+    worst = std::max(worst, DistanceToMesh(x, dentin));
+  }
+  std::printf(
+      "closed whole tooth: RMS %.4f mm, scales %.4f %.4f %.4f, rotation off by %.3f deg, "
+      "dentin off by at most %.4f mm\n",
+      a.rms_mm, a.scale.x(), a.scale.y(), a.scale.z(), angle * 180 / M_PI, worst);
+  EXPECT_LE(worst, 0.1);
 }
 
 class ScanToothTest : public ::testing::TestWithParam<ToothType> {};
