@@ -2,8 +2,10 @@
 # AddressSanitizer + UndefinedBehaviorSanitizer: builds everything but bench/ into
 # ${SANITIZE_BUILD_DIR:-build-sanitize} with IVORY_SANITIZE=ON and runs the unit tests there,
 # less the statistical tests whose thousands of renders would take most of an hour under the
-# sanitizers (their code paths run in the other tests at lower spp): GradientStatisticsTest and
-# RecoveryTest. Any report fails the test that triggers it.
+# sanitizers (their code paths run in the other tests at lower spp): GradientStatisticsTest,
+# RecoveryTest and StratifiedSamplingTest (192 renders, 2.3 min here; the stratified sampler
+# itself runs in every render test, and PathSamplerTest checks it unit by unit). Any report
+# fails the test that triggers it.
 set -euo pipefail
 cd "$(dirname "$0")/.."
 build_dir=${SANITIZE_BUILD_DIR:-build-sanitize}
@@ -16,4 +18,4 @@ export ASAN_OPTIONS=${ASAN_OPTIONS:-detect_leaks=1:abort_on_error=1:strict_strin
 export LSAN_OPTIONS=${LSAN_OPTIONS:-suppressions=$PWD/scripts/lsan.supp:print_suppressions=0}
 export UBSAN_OPTIONS=${UBSAN_OPTIONS:-print_stacktrace=1:halt_on_error=1}
 ctest --test-dir "$build_dir" --output-on-failure -j "$jobs" \
-  -E "GradientStatisticsTest|RecoveryTest"
+  -E "GradientStatisticsTest|RecoveryTest|StratifiedSamplingTest"
