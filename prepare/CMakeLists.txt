@@ -1,5 +1,12 @@
 ivory_module(prepare ivory_data ivory_model)
-# ivory_prepare: a tooth for the scene from segmented solids (issue 17).
+# OpenCV's core (cv::FileStorage) reads calibration files (camera_import.cc). Debian's
+# libopencv-core-dev ships neither a .pc nor a CMake config (those come with libopencv-dev and
+# every module), and the root must not find_package(OpenCV) (ARCHITECTURE.md §9): found here.
+find_path(IVORY_OPENCV_INCLUDE_DIR opencv2/core.hpp PATH_SUFFIXES opencv4 REQUIRED)
+find_library(IVORY_OPENCV_CORE_LIBRARY opencv_core REQUIRED)
+target_include_directories(ivory_prepare SYSTEM PUBLIC ${IVORY_OPENCV_INCLUDE_DIR})
+target_link_libraries(ivory_prepare PUBLIC ${IVORY_OPENCV_CORE_LIBRARY})
+# ivory_prepare: a tooth for the scene from segmented solids (issue 17); cameras (issue 18).
 add_executable(ivory_prepare_main prepare_main.cc)
 set_target_properties(ivory_prepare_main PROPERTIES OUTPUT_NAME ivory_prepare)
 target_link_libraries(ivory_prepare_main PRIVATE ivory_prepare gflags glog::glog)

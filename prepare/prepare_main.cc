@@ -14,6 +14,7 @@
 #include "data/json_reader.h"
 #include "data/scene.h"
 #include "model/literature.h"
+#include "prepare/camera_prepare.h"
 #include "prepare/dentin_modes.h"
 #include "prepare/tooth_from_scan.h"
 #include "prepare/tooth_from_solids.h"
@@ -43,8 +44,50 @@ DEFINE_string(into, "",
               "Optional scene.json: writes DIR/scene.json, that scene with this tooth added (or "
               "replacing the tooth of the same name), its relative paths rebased to DIR.");
 
+// Cameras (issue 18; prepare/camera_prepare.h).
+DEFINE_string(opencv_calibration, "",
+              "Cameras from OpenCV FileStorage files (YAML .yml/.yaml, XML .xml, JSON .json; "
+              "comma-separated, one camera each): camera_matrix|K, distortion_coefficients|D, "
+              "rvec|R, tvec|T, image_width+image_height|image_size. Writes DIR/cameras.json and "
+              "DIR/distortion.json.");
+DEFINE_string(camera_name, "",
+              "--opencv_calibration: the cameras' names, comma-separated (default: each file's "
+              "name without extension).");
+DEFINE_string(colmap_model, "",
+              "Cameras from a COLMAP text model: DIR/cameras.txt (SIMPLE_PINHOLE, PINHOLE, "
+              "SIMPLE_RADIAL, RADIAL, OPENCV, FULL_OPENCV) and DIR/images.txt; one camera per "
+              "image, named after the image file without its extension.");
+DEFINE_double(scale_to_mm, 1.0,
+              "Multiplies the calibration's translations: mm per unit (1000 for metres).");
+DEFINE_string(undistort_photos, "",
+              "Photos (what OpenImageIO reads; comma-separated, globs allowed) to resample to "
+              "their camera's ideal pinhole: DIR/undistorted/NAME.exr and NAME_valid.png.");
+DEFINE_string(undistort_masks, "",
+              "--undistort_photos: their masks (one per photo, or one for all; valid where the "
+              "first channel is nonzero); default: every pixel valid.");
+DEFINE_string(photo_camera, "",
+              "--undistort_photos: the camera that took them (default: the only camera, else the "
+              "camera named after each photo file).");
+DEFINE_string(calibration_dir, "",
+              "--undistort_photos without an import: the folder an earlier run wrote "
+              "cameras.json and distortion.json to (default: --out).");
+
 namespace ivory {
 namespace {
+
+CameraPrepareOptions CameraFlags() {
+  CameraPrepareOptions o;
+  o.opencv_calibration = FLAGS_opencv_calibration;
+  o.camera_name = FLAGS_camera_name;
+  o.colmap_model = FLAGS_colmap_model;
+  o.scale_to_mm = FLAGS_scale_to_mm;
+  o.undistort_photos = FLAGS_undistort_photos;
+  o.undistort_masks = FLAGS_undistort_masks;
+  o.photo_camera = FLAGS_photo_camera;
+  o.calibration_dir = FLAGS_calibration_dir;
+  o.out = FLAGS_out;
+  return o;
+}
 
 int Fail(const std::string& message, int code = 2) {
   std::fprintf(stderr, "ivory_prepare: %s\n", message.c_str());
@@ -169,6 +212,14 @@ int Main() {
   const bool from_scan = !FLAGS_outer_scan.empty();
   const bool any_solid =
       !FLAGS_enamel_solid.empty() || !FLAGS_dentin_solid.empty() || !FLAGS_pulp_solid.empty();
+  if (WantsCameraPreparation(CameraFlags())) {
+    if (from_scan || any_solid) {
+      return Fail(
+          "the cameras (--opencv_calibration, --colmap_model, --undistort_photos) and "
+          "the tooth (--outer_scan, --enamel_solid, ...) are separate runs");
+    }
+    return RunCameraPreparation(CameraFlags());
+  }
   if (from_scan && any_solid) {
     return Fail("--outer_scan=" + FLAGS_outer_scan +
                 " and --enamel_solid/--dentin_solid/--pulp_solid are mutually exclusive: give "
@@ -177,7 +228,8 @@ int Main() {
   if (!from_scan && !any_solid) {
     return Fail(
         "no input: give --outer_scan=FILE --tooth_type=TYPE [--close_holes], or "
-        "--enamel_solid=FILE --dentin_solid=FILE [--pulp_solid=FILE]");
+        "--enamel_solid=FILE --dentin_solid=FILE [--pulp_solid=FILE]; or, for cameras, "
+        "--opencv_calibration=FILE, --colmap_model=DIR or --undistort_photos=FILES");
   }
   if (!from_scan && FLAGS_enamel_solid.empty()) return Fail("--enamel_solid is required");
   if (!from_scan && FLAGS_dentin_solid.empty()) return Fail("--dentin_solid is required");
@@ -379,7 +431,10 @@ int main(int argc, char** argv) {
       "[--name=11] [--tooth_type=incisor] [--clearance=0.05] [--into=scene.json]: a tooth of an "
       "ivory scene from segmented solids; or ivory_prepare --outer_scan=FILE "
       "--tooth_type=incisor|canine|premolar|molar [--close_holes] --out=DIR ...: from an outer "
-      "scan of the crown.");
+      "scan of the crown; or ivory_prepare --opencv_calibration=FILE[,FILE...] "
+      "[--camera_name=NAME] | --colmap_model=DIR [--scale_to_mm=S] [--undistort_photos=FILES] "
+      "--out=DIR: cameras (DIR/cameras.json) from OpenCV FileStorage YAML/XML/JSON or COLMAP "
+      "text models, and photos undistorted to their pinholes.");
   gflags::ParseCommandLineFlags(&argc, &argv, true);
   google::InitGoogleLogging(argv[0]);
   return ivory::Main();

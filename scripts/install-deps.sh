@@ -13,6 +13,7 @@ packages=(
   clang-14 libclang-rt-14-dev  # scripts/fuzz.sh: libFuzzer and clang's sanitizer runtimes
   blender  # Cycles: tests/blender_render_test.sh (the export) and bench/cycles_compare.sh
   libcairo2-dev  # solver/convergence_plot: PNG and SVG plots with real fonts
+  libopencv-core-dev  # prepare/camera_import: cv::FileStorage reads OpenCV calibration files
   fonts-dejavu-core  # the fonts Cairo and OpenImageIO's render_text draw with
   chromium  # tests/report_browser_test.sh: report.html loaded in a real browser
 )
