@@ -121,7 +121,9 @@ bool WantsCameraPreparation(const CameraPrepareOptions& o) {
 int RunCameraPreparation(const CameraPrepareOptions& o) {
   std::string error;
   if (!(o.scale_to_mm > 0) || !std::isfinite(o.scale_to_mm)) {
-    return Fail("--scale_to_mm=" + std::to_string(o.scale_to_mm) +
+    char value[32];
+    std::snprintf(value, sizeof value, "%g", o.scale_to_mm);
+    return Fail(std::string("--scale_to_mm=") + value +
                 ": must be > 0 (millimetres per unit of the calibration's translations)");
   }
   if (o.out.empty()) return Fail("--out is required (the folder cameras.json is written to)");
