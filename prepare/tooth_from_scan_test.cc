@@ -20,8 +20,8 @@ namespace {
 
 using test_scan::KnownTransform;
 using test_scan::MakeTestScan;
-using test_scan::TestScan;
 using test_solids::DistanceToMesh;
+using test_scan::TestScan;
 
 constexpr double kCutAxial = 0.5;  // mm above the cervical line
 
