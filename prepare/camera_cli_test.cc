@@ -146,7 +146,7 @@ TEST_F(CameraCliTest, ColmapModelOneCameraPerImage) {
   EXPECT_FALSE(std::filesystem::exists(out + "/undistorted/top.exr"));
 }
 
-TEST_F(CameraCliTest, BadOpenCvFiles) {
+TEST_F(CameraCliTest, BadOpenCvIntrinsics) {
   Calibration c;
   c.k = Matrix("camera_matrix", 2, 3, "80., 0., 31.5, 0., 82., 23.5");
   std::string f = Write("k23.yml", c.Text());
@@ -167,8 +167,11 @@ TEST_F(CameraCliTest, BadOpenCvFiles) {
   c.size = "";
   f = Write("no_size.yml", c.Text());
   ExpectBadInput("--opencv_calibration=" + f, {f, "image_width: missing"});
+}
 
-  c = Calibration();
+TEST_F(CameraCliTest, BadOpenCvExtrinsicsDistortionAndFiles) {
+  Calibration c;
+  std::string f;
   c.r = Matrix("R", 3, 3, "1., 0.01, 0., 0., 1., 0., 0., 0., 1.");
   f = Write("skewed_r.yml", c.Text());
   ExpectBadInput("--opencv_calibration=" + f,
@@ -182,11 +185,13 @@ TEST_F(CameraCliTest, BadOpenCvFiles) {
 
   f = Write("broken.yml", "%YAML:1.0\n---\ncamera_matrix: [1, 2\n");
   ExpectBadInput("--opencv_calibration=" + f, {f, "cannot parse"});
-
-  f = Write("ok.yml", Calibration().Text());
-  ExpectBadInput("--opencv_calibration=" + f + " --scale_to_mm=0", {"--scale_to_mm=0"});
-  ExpectBadInput("--opencv_calibration=" + f + " --scale_to_mm=-2", {"--scale_to_mm=-2"});
   ExpectBadInput("--opencv_calibration=" + dir_ / "absent.yml", {"absent.yml: no such file"});
+}
+
+TEST_F(CameraCliTest, NonPositiveScale) {
+  const std::string f = Write("ok.yml", Calibration().Text());
+  ExpectBadInput("--opencv_calibration=" + f + " --scale_to_mm=0", {"--scale_to_mm=0:"});
+  ExpectBadInput("--opencv_calibration=" + f + " --scale_to_mm=-2", {"--scale_to_mm=-2:"});
 }
 
 TEST_F(CameraCliTest, BadColmapModels) {
