@@ -186,12 +186,18 @@ TEST_F(CameraCliTest, BadOpenCvExtrinsicsDistortionAndFiles) {
   f = Write("broken.yml", "%YAML:1.0\n---\ncamera_matrix: [1, 2\n");
   ExpectBadInput("--opencv_calibration=" + f, {f, "cannot parse"});
   ExpectBadInput("--opencv_calibration=" + dir_ / "absent.yml", {"absent.yml: no such file"});
+  f = Write("plain.yml", Calibration().Text());
+  ExpectBadInput("--opencv_calibration=" + f + " --opencv_view=2",
+                 {f, "extrinsic_parameters: missing (view 2 was asked for"});
 }
 
 TEST_F(CameraCliTest, NonPositiveScale) {
   const std::string f = Write("ok.yml", Calibration().Text());
   ExpectBadInput("--opencv_calibration=" + f + " --scale_to_mm=0", {"--scale_to_mm=0:"});
   ExpectBadInput("--opencv_calibration=" + f + " --scale_to_mm=-2", {"--scale_to_mm=-2:"});
+  // Without an import there is nothing to scale (the cameras read back are in mm).
+  ExpectBadInput("--undistort_photos=" + dir_ / "p.exr" + " --scale_to_mm=10",
+                 {"--scale_to_mm applies to an import"});
 }
 
 TEST_F(CameraCliTest, BadColmapModels) {

@@ -241,6 +241,34 @@ bool ReadOpenCvImpl(const cv::FileStorage& fs, const std::string& path, const st
 
   // Extrinsics: world to camera.
   Eigen::Matrix3d r = Eigen::Matrix3d::Identity();
+  Eigen::Vector3d t = Eigen::Vector3d::Zero();
+  if (options.opencv_view >= 0) {
+    const cv::FileNode views = fs["extrinsic_parameters"];
+    if (views.empty() || views.isNone()) {
+      return reader.Fail("extrinsic_parameters",
+                         "missing (view " + std::to_string(options.opencv_view) +
+                             " was asked for: the per-view poses calibrateCamera's samples write)",
+                         error);
+    }
+    if (!reader.Numbers(views, "extrinsic_parameters", &v, &rows, &cols, error)) return false;
+    if (cols != 6) {
+      return reader.Fail("extrinsic_parameters", ValueList(v, rows, cols),
+                         "expected one row of 6 numbers (rvec, tvec) per view", error);
+    }
+    if (options.opencv_view >= rows) {
+      return reader.Fail("extrinsic_parameters", ValueList(v, rows, cols),
+                         "has " + std::to_string(rows) + " views, view " +
+                             std::to_string(options.opencv_view) + " was asked for (0-based)",
+                         error);
+    }
+    const double* row = v.data() + 6 * options.opencv_view;
+    r = Rodrigues(Eigen::Vector3d(row[0], row[1], row[2]));
+    t = Eigen::Vector3d(row[3], row[4], row[5]);
+    c.camera.world_to_camera.leftCols<3>() = r;
+    c.camera.world_to_camera.col(3) = t * options.scale_to_mm;
+    *out = c;
+    return true;
+  }
   std::string rkey;
   const cv::FileNode rvec = fs["rvec"];
   const cv::FileNode rmat = fs["R"];
@@ -265,7 +293,6 @@ bool ReadOpenCvImpl(const cv::FileStorage& fs, const std::string& path, const st
     const std::string problem = RotationProblem(r, options.orthonormal_tolerance);
     if (!problem.empty()) return reader.Fail(rkey, ValueList(v, rows, cols), problem, error);
   }
-  Eigen::Vector3d t = Eigen::Vector3d::Zero();
   const cv::FileNode tn = reader.Find({"tvec", "T"}, &key);
   if (!tn.empty()) {
     if (!reader.Numbers(tn, key, &v, &rows, &cols, error)) return false;

@@ -51,15 +51,19 @@ struct CameraImportOptions {
   // Largest | |q| - 1 | of a COLMAP quaternion (relative to 1 = absolute; COLMAP writes 17
   // significant digits, so a unit quaternion is unit to ~1e-16).
   double quaternion_tolerance = 1e-6;
+  // OpenCV: >= 0 takes the extrinsics from row N of `extrinsic_parameters` (the N x 6 rvec |
+  // tvec per calibration view that OpenCV's calibration samples write), so the calibration
+  // board of view N is the world; -1 reads rvec/R and tvec/T.
+  int opencv_view = -1;
 };
 
 // One camera from an OpenCV FileStorage file (.yml/.yaml/.xml/.json, optionally .gz). Keys
 // read: camera_matrix | cameraMatrix | K | M (3x3, no skew); distortion_coefficients |
 // dist_coeffs | distCoeffs | D (4, 5, 8, 12 or 14 numbers, the last two tilt terms zero; absent
 // = none); rvec (Rodrigues, 3 numbers) or R (3x3) or neither (identity); tvec | T (3 numbers;
-// absent = zero); image_width + image_height or image_size | imageSize ([w, h]). A nonzero
-// fisheye_model (the calibration tutorial's flag) is rejected: cv::fisheye's model differs.
-// `name` is the ivory camera's name.
+// absent = zero), or row options.opencv_view of extrinsic_parameters; image_width + image_height or
+// image_size | imageSize ([w, h]). A nonzero fisheye_model (the calibration tutorial's flag) is
+// rejected: cv::fisheye's model differs. `name` is the ivory camera's name.
 bool ReadOpenCvCalibration(const std::string& path, const std::string& name,
                            const CameraImportOptions& options, CalibratedCamera* out,
                            std::string* error);

@@ -135,6 +135,44 @@ TEST(OpenCvFile, StereoCalibrateKeysWithoutDistortion) {
   EXPECT_DOUBLE_EQ(c.camera.cy, 300.0);
 }
 
+TEST(OpenCvFile, ExtrinsicsOfACalibrationView) {
+  // calibration.cpp's extrinsic_parameters: one row (rvec, tvec) per view, the board's pose.
+  TempDir dir("camera-import");
+  const std::string path = dir / "calib.yml";
+  const double views[3][6] = {
+      {0.1, 0.2, 0.0, 10, 20, 500}, {-0.2, 0.05, 0.3, -15, 5, 450}, {0.0, -0.4, 0.1, 0, -30, 520}};
+  const Eigen::Matrix3d k =
+      (Eigen::Matrix3d() << 2000, 0, 959.5, 0, 2000, 539.5, 0, 0, 1).finished();
+  const double d[5] = {-0.05, 0.1, 0, 0, 0};
+  {
+    cv::FileStorage fs(path, cv::FileStorage::WRITE);
+    cv::Mat km(3, 3, CV_64F);
+    for (int i = 0; i < 3; ++i) {
+      for (int j = 0; j < 3; ++j) km.at<double>(i, j) = k(i, j);
+    }
+    fs << "image_width" << 1920 << "image_height" << 1080 << "camera_matrix" << km
+       << "distortion_coefficients" << cv::Mat(5, 1, CV_64F, const_cast<double*>(d))
+       << "extrinsic_parameters" << cv::Mat(3, 6, CV_64F, const_cast<double*>(&views[0][0]));
+  }
+  CameraImportOptions o;
+  o.opencv_view = 1;
+  CalibratedCamera c;
+  std::string error;
+  ASSERT_TRUE(ReadOpenCvCalibration(path, "cam", o, &c, &error)) << error;
+  const Eigen::Matrix3d r = RodriguesFormula(Eigen::Vector3d(-0.2, 0.05, 0.3));
+  const Eigen::Vector3d t(-15, 5, 450);
+  for (const Eigen::Vector3d& x : {Eigen::Vector3d(0, 0, 0), Eigen::Vector3d(30, -20, 10)}) {
+    const Eigen::Vector2d opencv = OpenCvProject(k, d, r, t, x);
+    const Eigen::Vector2d ivory = IvoryPhotoPixel(c, x);
+    EXPECT_NEAR(ivory.x(), opencv.x() + 0.5, 1e-8);
+    EXPECT_NEAR(ivory.y(), opencv.y() + 0.5, 1e-8);
+  }
+  o.opencv_view = 3;
+  EXPECT_FALSE(ReadOpenCvCalibration(path, "cam", o, &c, &error));
+  EXPECT_NE(error.find("extrinsic_parameters = 3x6"), std::string::npos) << error;
+  EXPECT_NE(error.find("has 3 views, view 3 was asked for"), std::string::npos) << error;
+}
+
 // COLMAP's documented camera models (src/colmap/sensor/models.h): normalised (u, v), then
 // distortion, then f u + c; pixel centres at +0.5.
 struct ColmapCase {

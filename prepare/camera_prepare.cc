@@ -142,8 +142,18 @@ int RunCameraPreparation(const CameraPrepareOptions& o) {
                 " reads a calibration written earlier; this run imports one (--opencv_calibration "
                 "or --colmap_model): drop one of them");
   }
+  if (!importing && o.scale_to_mm != 1.0) {
+    return Fail(
+        "--scale_to_mm applies to an import (--opencv_calibration or --colmap_model); "
+        "the cameras in --calibration_dir are in mm already");
+  }
+  if (o.opencv_view >= 0 && o.opencv_calibration.empty()) {
+    return Fail("--opencv_view=" + std::to_string(o.opencv_view) +
+                " picks a view of --opencv_calibration's extrinsic_parameters");
+  }
   CameraImportOptions import;
   import.scale_to_mm = o.scale_to_mm;
+  import.opencv_view = o.opencv_view;
 
   // 1. The cameras: imported now, or read back from an earlier run.
   std::vector<CalibratedCamera> cameras;

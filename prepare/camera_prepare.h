@@ -13,6 +13,7 @@ struct CameraPrepareOptions {
   std::string camera_name;         // NAME[,NAME...] for them; default: each file's stem
   std::string colmap_model;        // DIR with cameras.txt and images.txt
   double scale_to_mm = 1.0;        // multiplies translations
+  int opencv_view = -1;            // >= 0: extrinsics from that row of extrinsic_parameters
   std::string undistort_photos;    // FILE or glob pattern [,...]
   std::string undistort_masks;     // one per photo, or one for all; default: all pixels valid
   std::string photo_camera;        // camera of the photos; default: the only one, or the stem

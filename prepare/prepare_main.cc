@@ -57,6 +57,10 @@ DEFINE_string(colmap_model, "",
               "Cameras from a COLMAP text model: DIR/cameras.txt (SIMPLE_PINHOLE, PINHOLE, "
               "SIMPLE_RADIAL, RADIAL, OPENCV, FULL_OPENCV) and DIR/images.txt; one camera per "
               "image, named after the image file without its extension.");
+DEFINE_int32(opencv_view, -1,
+             "--opencv_calibration: take the extrinsics from row N (0-based) of "
+             "extrinsic_parameters, the per-view board poses of OpenCV's calibration samples "
+             "(the board of view N is the world); -1: rvec|R and tvec|T.");
 DEFINE_double(scale_to_mm, 1.0,
               "Multiplies the calibration's translations: mm per unit (1000 for metres).");
 DEFINE_string(undistort_photos, "",
@@ -81,6 +85,7 @@ CameraPrepareOptions CameraFlags() {
   o.camera_name = FLAGS_camera_name;
   o.colmap_model = FLAGS_colmap_model;
   o.scale_to_mm = FLAGS_scale_to_mm;
+  o.opencv_view = FLAGS_opencv_view;
   o.undistort_photos = FLAGS_undistort_photos;
   o.undistort_masks = FLAGS_undistort_masks;
   o.photo_camera = FLAGS_photo_camera;
