@@ -143,7 +143,7 @@ TEST_F(CameraCliTest, ColmapModelOneCameraPerImage) {
       RunCommand(kPrepare + " --undistort_photos=" + dir_ / "top.exr" + " --out=" + out);
   ASSERT_EQ(u.status, 0) << u.output;
   EXPECT_NE(u.output.find("no lens distortion"), std::string::npos) << u.output;
-  EXPECT_FALSE(std::filesystem::exists(out + "/undistorted/top.exr"));
+  EXPECT_FALSE(std::filesystem::exists(out + "/undistorted"));
 }
 
 TEST_F(CameraCliTest, BadOpenCvIntrinsics) {

@@ -259,7 +259,9 @@ int RunCameraPreparation(const CameraPrepareOptions& o) {
                  "(%d with lens distortion: undistort their photos with --undistort_photos)\n",
                  o.out.c_str(), cameras.size(), o.out.c_str(), distorted);
   }
-  if (!jobs.empty() && !MakeDirectories(o.out + "/undistorted", &error)) return Fail(error, 1);
+  bool any_distorted = false;
+  for (const PhotoJob& job : jobs) any_distorted |= !job.camera->distortion.IsZero();
+  if (any_distorted && !MakeDirectories(o.out + "/undistorted", &error)) return Fail(error, 1);
   for (const PhotoJob& job : jobs) {
     Image photo, mask, undistorted, valid;
     if (!ReadJob(job, &photo, &mask, &error)) return Fail(error);
