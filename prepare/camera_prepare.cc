@@ -283,10 +283,11 @@ int RunCameraPreparation(const CameraPrepareOptions& o) {
     }
     std::fprintf(stderr,
                  "ivory_prepare: %s -> %s, %s: %d valid pixels, %d outside the photo, %d on "
-                 "invalid mask pixels; largest displacement %.3f px\n",
+                 "invalid mask pixels, %d beyond the radial model's fold; largest displacement "
+                 "%.3f px\n",
                  job.photo.c_str(), job.out_photo.c_str(), job.out_mask.c_str(),
                  report.valid_pixels, report.outside_pixels, report.masked_pixels,
-                 report.max_displacement_px);
+                 report.folded_pixels, report.max_displacement_px);
   }
   return 0;
 }

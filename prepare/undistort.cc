@@ -2,6 +2,7 @@
 
 #include <algorithm>
 #include <cmath>
+#include <limits>
 
 namespace ivory {
 
@@ -11,6 +12,22 @@ Eigen::Vector2d DistortedSource(const Camera& camera, const LensDistortion& dist
   double xd = 0, yd = 0;
   distortion.Distort(x, y, &xd, &yd);
   return Eigen::Vector2d(camera.fx * xd + camera.cx, camera.fy * yd + camera.cy);
+}
+
+double FoldRadius(const LensDistortion& distortion, double r_max) {
+  const auto& c = distortion.coefficients;
+  const auto profile = [&](double r) {
+    const double r2 = r * r, r4 = r2 * r2, r6 = r4 * r2;
+    return r * (1 + c[0] * r2 + c[1] * r4 + c[4] * r6) / (1 + c[5] * r2 + c[6] * r4 + c[7] * r6);
+  };
+  constexpr int kSteps = 20000;
+  double previous = 0;
+  for (int k = 1; k <= kSteps; ++k) {
+    const double r = r_max * k / kSteps, g = profile(r);
+    if (!(g > previous)) return r_max * (k - 1) / kSteps;
+    previous = g;
+  }
+  return std::numeric_limits<double>::infinity();
 }
 
 bool UndistortPhoto(const Image& photo, const Image* mask, const CalibratedCamera& camera,
@@ -33,8 +50,20 @@ bool UndistortPhoto(const Image& photo, const Image* mask, const CalibratedCamer
   const int w = c.width, h = c.height, channels = photo.channels;
   Image out(w, h, channels), ok(w, h, 1);
   UndistortReport r;
+  // The farthest normalised radius of the image's corners.
+  double r_max = 0;
+  for (const double px : {0.0, double(w)}) {
+    for (const double py : {0.0, double(h)}) {
+      r_max = std::max(r_max, std::hypot((px - c.cx) / c.fx, (py - c.cy) / c.fy));
+    }
+  }
+  r.fold_radius = FoldRadius(camera.distortion, r_max);
   for (int j = 0; j < h; ++j) {
     for (int i = 0; i < w; ++i) {
+      if (std::hypot((i + 0.5 - c.cx) / c.fx, (j + 0.5 - c.cy) / c.fy) >= r.fold_radius) {
+        ++r.folded_pixels;
+        continue;
+      }
       const Eigen::Vector2d s = DistortedSource(c, camera.distortion, i + 0.5, j + 0.5);
       r.max_displacement_px =
           std::max(r.max_displacement_px, (s - Eigen::Vector2d(i + 0.5, j + 0.5)).norm());

@@ -6,6 +6,7 @@
 #include <gtest/gtest.h>
 
 #include <cmath>
+#include <limits>
 
 namespace ivory {
 namespace {
@@ -143,6 +144,37 @@ TEST(Undistort, InvalidSourceMaskPixelsStayInvalid) {
   }
   EXPECT_GT(in_block, 50);
   EXPECT_GE(report.masked_pixels, in_block);
+}
+
+TEST(Undistort, PixelsBeyondTheFoldOfTheRadialModelAreInvalid) {
+  // k1 = -0.5: r (1 - 0.5 r^2) peaks at r = sqrt(2/3); beyond it the model maps rays back
+  // inward, onto pixels that belong to smaller radii, so their "source" is inside the photo but
+  // wrong.
+  CalibratedCamera c = PincushionCamera();
+  c.camera.fx = c.camera.fy = 40;  // corners at r = 1.5
+  c.distortion.coefficients = {-0.5, 0, 0, 0, 0, 0, 0, 0, 0, 0, 0, 0};
+  const double fold = std::sqrt(2.0 / 3.0);
+  EXPECT_NEAR(FoldRadius(c.distortion, 2.0), fold, 2e-4);
+  EXPECT_EQ(FoldRadius(PincushionCamera().distortion, 2.0),
+            std::numeric_limits<double>::infinity());
+  Image photo(kWidth, kHeight, 1), out, valid;
+  UndistortReport report;
+  std::string error;
+  ASSERT_TRUE(UndistortPhoto(photo, nullptr, c, &out, &valid, &report, &error)) << error;
+  int beyond = 0, beyond_with_source_inside = 0;
+  for (int j = 0; j < kHeight; ++j) {
+    for (int i = 0; i < kWidth; ++i) {
+      const Eigen::Vector2d n = ToNormalised(c.camera, i + 0.5, j + 0.5);
+      if (n.norm() < fold + 1e-3) continue;
+      ++beyond;
+      const Eigen::Vector2d s = SourceOf(c, i, j);
+      beyond_with_source_inside +=
+          s.x() >= 0 && s.x() < kWidth && s.y() >= 0 && s.y() < kHeight ? 1 : 0;
+      EXPECT_EQ(valid.at(i, j, 0), 0.f) << i << ", " << j;
+    }
+  }
+  EXPECT_GT(beyond_with_source_inside, 100);  // what a plain bounds check would let through
+  EXPECT_GE(report.folded_pixels, beyond);
 }
 
 TEST(Undistort, RefusesAPhotoOfAnotherSize) {
