@@ -7,6 +7,7 @@
 #include <sstream>
 
 #include "data/file_util.h"
+#include "data/image.h"
 #include "data/json_reader.h"
 #include "data/scene.h"
 #include "prepare/solid_check.h"
@@ -225,6 +226,78 @@ TEST_F(PrepareCliTest, AnOuterScanBecomesAToothTheValidatorAccepts) {
     EXPECT_NE(b.output.find(k.problem), std::string::npos) << k.args << "\n" << b.output;
     EXPECT_FALSE(std::filesystem::exists(bad)) << k.args;
   }
+}
+
+// Photos and light calibration (issue 18): a photo prepared through the binary, and each bad
+// input exits 2 naming the file and the value, writing nothing.
+TEST_F(PrepareCliTest, PhotosAndLightsBadInputExitsTwoWritingNothing) {
+  std::string error;
+  Image photo(8, 6, 3), small(4, 4, 3);
+  for (float& v : photo.pixels) v = 0.25f;
+  ASSERT_TRUE(WriteExr(dir_ / "photo.exr", photo, &error)) << error;
+  ASSERT_TRUE(WriteExr(dir_ / "small.exr", small, &error)) << error;
+  std::ofstream(dir_ / "not_an_image.png") << "hello";
+  std::ofstream(dir_ / "three.csv") << "a,0.1,0.2,0.3,0.1,0.2,0.3\nb,0.3,0.2,0.1,0.3,0.2,0.1\n"
+                                       "c,0.5,0.5,0.1,0.5,0.5,0.1\n";
+  std::ofstream(dir_ / "lights.csv") << "name,x,y,z,photo\nL00,0,,100,photo.exr\n";
+  Json cameras = Json::object();
+  cameras["cameras"] = Json::array({Json::object(
+      {{"name", "c"},
+       {"width", 8},
+       {"height", 6},
+       {"fx", 10.0},
+       {"fy", 10.0},
+       {"cx", 4.0},
+       {"cy", 3.0},
+       {"world_to_camera", Json::array({Json::array({1, 0, 0, 0}), Json::array({0, 1, 0, 0}),
+                                        Json::array({0, 0, 1, 50})})}})});
+  ASSERT_TRUE(WriteFileAtomic(dir_ / "cameras.json", cameras.dump(), &error)) << error;
+
+  // A good run: the linear EXR and the valid mask beside... here in --out.
+  const std::string good = dir_ / "good";
+  const CommandResult ok = RunCommand(kPrepare + " --photos=" + dir_ / "photo.exr" +
+                                      " --black_frame=" + dir_ / "photo.exr" + " --out=" + good);
+  ASSERT_EQ(ok.status, 0) << ok.output;
+  Image prepared;
+  ASSERT_TRUE(ReadImage(good + "/photo_linear.exr", &prepared, &error)) << error;
+  EXPECT_EQ(prepared.pixels[0], 0.f);  // the photo minus itself
+  EXPECT_TRUE(std::filesystem::exists(good + "/photo_valid.png"));
+
+  const std::string lights =
+      " --reference_sphere=0,0,0,10 --reference_albedo=0.5,0.5,0.5 "
+      "--cameras=" +
+      dir_ / "cameras.json";
+  struct Case {
+    std::string args, file, problem;
+  } cases[] = {
+      {" --photos=" + dir_ / "photo.exr" + " --black_frame=" + dir_ / "small.exr", "small.exr",
+       "the black frame is 4x4 but"},
+      {" --photos=" + dir_ / "photo.exr" + " --color_chart=" + dir_ / "three.csv", "three.csv",
+       "3 colour-chart patch(es); a 3x3 colour matrix needs at least 4"},
+      {" --photos=" + dir_ / "not_an_image.png", "not_an_image.png", "cannot read image"},
+      {" --photos=" + dir_ / "photo.exr" + " --saturation=1.5", "--saturation", "(0, 1]"},
+      {" --photos=" + dir_ / "photo.exr" + " --highlights --masks=" + dir_ / "small.exr",
+       "small.exr", "the mask is 4x4 but"},
+      {" --light_positions=" + dir_ / "lights.csv" + lights, "lights.csv", "line 2: y is missing"},
+      {" --light_positions=" + dir_ / "lights.csv" + lights + " --camera=nope", "cameras.json",
+       "no camera named \"nope\""},
+      {" --light_positions=" + dir_ / "lights.csv" +
+           " --reference_sphere=0,0,0 --reference_albedo=0.5,0.5,0.5",
+       "--reference_sphere=0,0,0", "expected 4"},
+  };
+  for (const Case& c : cases) {
+    const std::string out = dir_ / "bad";
+    const CommandResult r = RunCommand(kPrepare + c.args + " --out=" + out);
+    EXPECT_EQ(r.status, 2) << c.args << "\n" << r.output;
+    EXPECT_NE(r.output.find(c.file), std::string::npos) << c.args << "\n" << r.output;
+    EXPECT_NE(r.output.find(c.problem), std::string::npos) << c.args << "\n" << r.output;
+    EXPECT_FALSE(std::filesystem::exists(out)) << c.args;
+  }
+  // Beside the originals (no --out): nothing written there either.
+  const CommandResult beside = RunCommand(kPrepare + " --photos=" + dir_ / "photo.exr" +
+                                          " --black_frame=" + dir_ / "small.exr");
+  EXPECT_EQ(beside.status, 2) << beside.output;
+  EXPECT_FALSE(std::filesystem::exists(dir_ / "photo_linear.exr"));
 }
 
 }  // namespace

@@ -15,6 +15,7 @@
 #include "data/scene.h"
 #include "model/literature.h"
 #include "prepare/dentin_modes.h"
+#include "prepare/photo_preparation_main.h"
 #include "prepare/tooth_from_scan.h"
 #include "prepare/tooth_from_solids.h"
 
@@ -382,5 +383,7 @@ int main(int argc, char** argv) {
       "scan of the crown.");
   gflags::ParseCommandLineFlags(&argc, &argv, true);
   google::InitGoogleLogging(argv[0]);
+  // --photos / --light_positions: photo_preparation_main.cc (issue 18).
+  if (ivory::PhotoPreparationRequested()) return ivory::PhotoPreparationMain();
   return ivory::Main();
 }

@@ -1,0 +1,151 @@
+#include "prepare/highlight_mask.h"
+
+#include <Eigen/Geometry>
+#include <algorithm>
+#include <cmath>
+#include <vector>
+
+namespace ivory {
+namespace {
+
+double Percentile(std::vector<double> values, double q) {
+  if (values.empty()) return 0;
+  const size_t k = std::min(values.size() - 1, static_cast<size_t>(q * (values.size() - 1)));
+  std::nth_element(values.begin(), values.begin() + k, values.end());
+  return values[k];
+}
+
+bool MaskValid(const Image* mask, int x, int y) { return !mask || mask->at(x, y, 0) != 0.f; }
+
+Eigen::Vector3d Pixel(const Image& rgb, int x, int y) {
+  return Eigen::Vector3d(rgb.at(x, y, 0), rgb.at(x, y, 1), rgb.at(x, y, 2));
+}
+
+}  // namespace
+
+Eigen::Matrix3d SuvRotation(const Eigen::Vector3d& light_color) {
+  const Eigen::Vector3d s = light_color.normalized();
+  // U: the RGB axis least aligned with s, made orthogonal to it; V completes a right-handed frame.
+  int least;
+  s.cwiseAbs().minCoeff(&least);
+  Eigen::Vector3d axis = Eigen::Vector3d::Zero();
+  axis[least] = 1;
+  const Eigen::Vector3d u = (axis - axis.dot(s) * s).normalized();
+  const Eigen::Vector3d v = s.cross(u);
+  Eigen::Matrix3d r;
+  r.row(0) = s.transpose();
+  r.row(1) = u.transpose();
+  r.row(2) = v.transpose();
+  return r;
+}
+
+bool DetectHighlights(const Image& linear_rgb, const Image* mask, const HighlightOptions& options,
+                      HighlightResult* result, std::string* error) {
+  if (linear_rgb.channels < 3) {
+    *error = "a highlight mask needs an RGB photo; this one has " +
+             std::to_string(linear_rgb.channels) + " channel(s)";
+    return false;
+  }
+  if (mask && (mask->width != linear_rgb.width || mask->height != linear_rgb.height)) {
+    *error = "the mask is " + std::to_string(mask->width) + "x" + std::to_string(mask->height) +
+             " but the photo is " + std::to_string(linear_rgb.width) + "x" +
+             std::to_string(linear_rgb.height);
+    return false;
+  }
+  const Eigen::Vector3d& l = options.light_color;
+  if (!(l.minCoeff() >= 0 && l.maxCoeff() > 0 && l.allFinite())) {
+    *error = "light colour (" + std::to_string(l.x()) + ", " + std::to_string(l.y()) + ", " +
+             std::to_string(l.z()) + "): expected non-negative RGB, not all zero";
+    return false;
+  }
+  if (!(options.threshold > 0 && options.threshold < 1)) {
+    *error = "highlight threshold " + std::to_string(options.threshold) +
+             ": the specular share is in [0, 1]; give a threshold in (0, 1)";
+    return false;
+  }
+  const Eigen::Matrix3d suv = SuvRotation(l);
+  const int w = linear_rgb.width, h = linear_rgb.height;
+  std::vector<Eigen::Vector3d> suv_of(size_t(w) * h);
+  for (int y = 0; y < h; ++y) {
+    for (int x = 0; x < w; ++x) suv_of[size_t(y) * w + x] = suv * Pixel(linear_rgb, x, y);
+  }
+  std::vector<double> s_of(size_t(w) * h), uv_of(size_t(w) * h);
+  std::vector<double> brightness;
+  HighlightResult r;
+  const int radius = std::max(0, options.smoothing_radius);
+  for (int y = 0; y < h; ++y) {
+    for (int x = 0; x < w; ++x) {
+      Eigen::Vector3d sum = Eigen::Vector3d::Zero();
+      int n = 0;
+      for (int yy = std::max(0, y - radius); yy <= std::min(h - 1, y + radius); ++yy) {
+        for (int xx = std::max(0, x - radius); xx <= std::min(w - 1, x + radius); ++xx) {
+          if (!MaskValid(mask, xx, yy)) continue;
+          sum += suv_of[size_t(yy) * w + xx];
+          ++n;
+        }
+      }
+      const Eigen::Vector3d p = n > 0 ? Eigen::Vector3d(sum / n) : suv_of[size_t(y) * w + x];
+      s_of[size_t(y) * w + x] = p[0];
+      uv_of[size_t(y) * w + x] = std::hypot(p[1], p[2]);
+      if (MaskValid(mask, x, y)) {
+        ++r.valid_pixels_in;
+        brightness.push_back(p[0]);
+      }
+    }
+  }
+  const double min_s = options.min_brightness * Percentile(brightness, 0.99);
+  auto lit = [&](size_t i) { return s_of[i] > min_s && s_of[i] > 0; };
+  double k = options.diffuse_ratio;
+  if (!(k > 0)) {
+    std::vector<double> ratios;
+    for (int y = 0; y < h; ++y) {
+      for (int x = 0; x < w; ++x) {
+        const size_t i = size_t(y) * w + x;
+        if (MaskValid(mask, x, y) && lit(i) && uv_of[i] > 0) ratios.push_back(s_of[i] / uv_of[i]);
+      }
+    }
+    k = Percentile(ratios, options.ratio_percentile);
+  }
+  r.diffuse_ratio = k;
+  r.highlights = Image(w, h, 1);
+  r.valid = Image(w, h, 1);
+  for (int y = 0; y < h; ++y) {
+    for (int x = 0; x < w; ++x) {
+      const size_t i = size_t(y) * w + x;
+      const bool in = MaskValid(mask, x, y);
+      // The share of S that the diffuse ratio cannot explain.
+      const double share = lit(i) ? (s_of[i] - k * uv_of[i]) / s_of[i] : 0.0;
+      const bool highlight = in && share > options.threshold;
+      r.highlights.at(x, y, 0) = highlight ? 1.f : 0.f;
+      r.valid.at(x, y, 0) = in && !highlight ? 1.f : 0.f;
+      r.highlight_pixels += highlight;
+    }
+  }
+  *result = std::move(r);
+  return true;
+}
+
+Image HighlightCheckImage(const Image& linear_rgb, const Image* mask,
+                          const HighlightResult& result) {
+  const int w = linear_rgb.width, h = linear_rgb.height;
+  std::vector<double> values;
+  for (int y = 0; y < h; ++y) {
+    for (int x = 0; x < w; ++x) values.push_back(Pixel(linear_rgb, x, y).maxCoeff());
+  }
+  const double top = Percentile(values, 0.99);
+  const float scale = top > 0 ? static_cast<float>(0.9 / top) : 1.f;
+  Image out(w, h, 3);
+  for (int y = 0; y < h; ++y) {
+    for (int x = 0; x < w; ++x) {
+      for (int c = 0; c < 3; ++c) {
+        float v = std::clamp(linear_rgb.at(x, y, c) * scale, 0.f, 1.f);
+        if (!MaskValid(mask, x, y)) v /= 3;
+        if (result.highlights.at(x, y, 0) != 0.f) v = 0.5f * v + 0.5f * (c == 1 ? 0.f : 1.f);
+        out.at(x, y, c) = v;
+      }
+    }
+  }
+  return out;
+}
+
+}  // namespace ivory
