@@ -1,5 +1,5 @@
-// Highlight masks: the SUV rotation and the specular share on pixels of known diffuse and
-// specular parts.
+// Highlight masks: the SUV rotation, the specular share on pixels of known diffuse and specular
+// parts, and the highlights of ivory's beauty renders.
 #include "prepare/highlight_mask.h"
 
 #include <gtest/gtest.h>
@@ -7,6 +7,9 @@
 #include <Eigen/LU>
 #include <algorithm>
 #include <cstdio>
+
+#include "render/renderer.h"
+#include "tests/test_scenes.h"
 
 namespace ivory {
 namespace {
@@ -50,6 +53,96 @@ TEST(HighlightTest, SpecularShareOfSyntheticPixels) {
   EXPECT_EQ(result.valid.at(8, 0, 0), 0.f);
   EXPECT_EQ(result.valid.at(7, 0, 0), 0.f);  // a highlight: invalid
   EXPECT_EQ(result.valid.at(2, 0, 0), 1.f);
+}
+
+// On ivory's own renders: the beauty pass (GGX highlights of the point light) against the image
+// pass of the same view (delta reflection: no highlight of a point light). A tooth pixel is a
+// true highlight where the beauty pass adds more than half of the image pass's value (a
+// specular share above 1/3) and more than 20 % of the tooth's median value; the mask, at its
+// default threshold 0.25, must find 90 % of them and flag at most 5 % of the tooth's pixels that
+// are not.
+TEST(HighlightTest, FindsTheBeautyPassHighlightsOfARenderedTooth) {
+  // The two-region sphere tooth of the renderer's tests (enamel r 4 mm, dentin r 2 mm) with
+  // yellow, absorbing media of achromatic extinction: the colour comes from the albedos, so the
+  // Monte Carlo noise of the colour (spectral MIS weights) stays small, and |UV| is ~1/3 of S.
+  // (A near-white tooth, literature-like media, leaves |UV| at 3-10 % of S: at test-affordable
+  // sample counts its chroma noise then exceeds its chroma, and no per-pixel SUV ratio can
+  // separate highlights; see the README.)
+  Scene scene;
+  const int size = 40;
+  scene.cameras.push_back(testing::LookAtCamera("c", {0, 0, 60}, size, size, 250));
+  testing::AddPointLights({{20, -30, 80}, {-40, 10, 70}}, 1e4, &scene);
+  scene.lights[1].intensity = Rgb(1.0e4, 0.95e4, 0.85e4);  // a warmer light
+  scene.teeth.push_back(testing::MakeSphereTooth(
+      4, 2, testing::MakeMedium(Rgb::Constant(4.0), Rgb(0.85, 0.7, 0.5)),
+      testing::MakeMedium(Rgb::Constant(8.0), Rgb(0.8, 0.6, 0.4)), /*subdivisions=*/4));
+  std::string error;
+  auto renderer = Renderer::Create(scene, &error);
+  ASSERT_TRUE(renderer) << error;
+  // The tooth's pixels: centres whose ray meets the enamel sphere.
+  const Camera& camera = scene.cameras[0];
+  Image tooth(size, size, 1);
+  int tooth_pixels = 0;
+  for (int y = 0; y < size; ++y) {
+    for (int x = 0; x < size; ++x) {
+      const Eigen::Vector3d d = testing::ReferenceCameraRay(camera, x + 0.5, y + 0.5);
+      const Eigen::Vector3d c = testing::ReferenceCameraCenter(camera);
+      const double b = c.dot(d), disc = b * b - (c.squaredNorm() - 16.0);
+      tooth.at(x, y, 0) = disc > 0 ? 1.f : 0.f;
+      tooth_pixels += disc > 0;
+    }
+  }
+  ASSERT_GT(tooth_pixels, 300);
+  for (int light = 0; light < 2; ++light) {
+    RenderOptions options;
+    // The truth is the difference of two Monte Carlo renders: below ~100 spp its noise alone
+    // passes the thresholds on pixels beside the highlights (recall 0.61-0.69 at 32 spp,
+    // 0.89-0.94 at 64, 1.0 at 128 with these media).
+    options.spp = 128;
+    options.max_depth = 4;  // the media absorb: deeper paths add little
+    options.seed = 3 + light;
+    const Image image = renderer->Render(0, light, options);
+    options.beauty = true;
+    const Image beauty = renderer->Render(0, light, options);
+    HighlightOptions ho;
+    ho.light_color = scene.lights[light].intensity.matrix();
+    HighlightResult result;
+    ASSERT_TRUE(DetectHighlights(beauty, &tooth, ho, &result, &error)) << error;
+    std::vector<double> tooth_values;
+    for (int p = 0; p < size * size; ++p) {
+      if (tooth.pixels[p] != 0.f) {
+        tooth_values.push_back(image.pixels[p * 3] + image.pixels[p * 3 + 1] +
+                               image.pixels[p * 3 + 2]);
+      }
+    }
+    std::nth_element(tooth_values.begin(), tooth_values.begin() + tooth_values.size() / 2,
+                     tooth_values.end());
+    const double median = tooth_values[tooth_values.size() / 2];
+    int truth_pixels = 0, found = 0, false_positives = 0;
+    for (int p = 0; p < size * size; ++p) {
+      if (tooth.pixels[p] == 0.f) continue;
+      double added = 0, diffuse = 0;
+      for (int c = 0; c < 3; ++c) {
+        added += beauty.pixels[p * 3 + c] - image.pixels[p * 3 + c];
+        diffuse += image.pixels[p * 3 + c];
+      }
+      // Dark silhouette pixels, where two renders' noise alone exceeds half the value, excluded.
+      const bool is_highlight = added > 0.5 * diffuse && added > 0.2 * median;
+      const bool detected = result.highlights.pixels[p] != 0.f;
+      truth_pixels += is_highlight;
+      found += is_highlight && detected;
+      false_positives += detected && !is_highlight;
+    }
+    const double recall = double(found) / std::max(1, truth_pixels);
+    const double fp = double(false_positives) / tooth_pixels;
+    std::printf(
+        "light %d: %d tooth pixels, %d highlight pixels, recall %.3f, false positives %.3f of "
+        "the tooth (k %.3f)\n",
+        light, tooth_pixels, truth_pixels, recall, fp, result.diffuse_ratio);
+    EXPECT_GT(truth_pixels, 10) << light;  // a view with highlights to find
+    EXPECT_GE(recall, 0.9) << light;
+    EXPECT_LE(fp, 0.05) << light;
+  }
 }
 
 }  // namespace
