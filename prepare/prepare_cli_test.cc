@@ -2,6 +2,7 @@
 // into a scene, and each bad input exits 2 naming the file and the problem, writing nothing.
 #include <gtest/gtest.h>
 
+#include <cmath>
 #include <filesystem>
 #include <fstream>
 #include <sstream>
@@ -298,6 +299,58 @@ TEST_F(PrepareCliTest, PhotosAndLightsBadInputExitsTwoWritingNothing) {
                                           " --black_frame=" + dir_ / "small.exr");
   EXPECT_EQ(beside.status, 2) << beside.output;
   EXPECT_FALSE(std::filesystem::exists(dir_ / "photo_linear.exr"));
+}
+
+// --light_positions end to end: a photo of a Lambertian plane written from the formula (pixel
+// centres, L = albedo/pi I cos / r^2), its light's intensity back in lights.json, which a scene
+// accepts.
+TEST_F(PrepareCliTest, LightIntensitiesFromAReferencePlane) {
+  const int w = 16, h = 12;
+  const double f = 20, albedo = 0.5;
+  const Eigen::Vector3d light(10, 5, -80), intensity(2e4, 3e4, 4e4);
+  Image photo(w, h, 3);
+  for (int y = 0; y < h; ++y) {
+    for (int x = 0; x < w; ++x) {
+      // Camera at (0, 0, -50) looking along +z; the plane z = 0.
+      const Eigen::Vector3d d((x + 0.5 - w / 2.0) / f, (y + 0.5 - h / 2.0) / f, 1.0);
+      const Eigen::Vector3d hit = Eigen::Vector3d(0, 0, -50) + 50 * d;
+      const Eigen::Vector3d to_light = light - hit;
+      const double r2 = to_light.squaredNorm(), cos = -to_light.z() / std::sqrt(r2);
+      for (int c = 0; c < 3; ++c) {
+        photo.at(x, y, c) = static_cast<float>(albedo / M_PI * intensity[c] * cos / r2);
+      }
+    }
+  }
+  std::string error;
+  ASSERT_TRUE(MakeDirectories(dir_ / "ref", &error));
+  ASSERT_TRUE(WriteExr(dir_ / "ref/L07.exr", photo, &error)) << error;
+  std::ofstream(dir_ / "lights.csv") << "name,x,y,z,photo\nL07,10,5,-80,ref/L07.exr\n";
+  Json cameras = Json::parse(R"({"cameras": [{"name": "c", "width": 16, "height": 12,
+      "fx": 20.0, "fy": 20.0, "cx": 8.0, "cy": 6.0,
+      "world_to_camera": [[1, 0, 0, 0], [0, 1, 0, 0], [0, 0, 1, 50]]}]})");
+  ASSERT_TRUE(WriteFileAtomic(dir_ / "cameras.json", cameras.dump(), &error)) << error;
+  const std::string out = dir_ / "lights_out";
+  const CommandResult r = RunCommand(kPrepare + " --light_positions=" + dir_ / "lights.csv" +
+                                     " --reference_plane=0,0,0,0,0,-1 --reference_albedo=0.5,0.5,"
+                                     "0.5 --cameras=" +
+                                     dir_ / "cameras.json" + " --out=" + out);
+  ASSERT_EQ(r.status, 0) << r.output;
+  Json lights;
+  ASSERT_TRUE(ParseJsonText(Slurp(out + "/lights.json"), "lights.json", &lights, &error)) << error;
+  ASSERT_EQ(lights["lights"].size(), 1u);
+  EXPECT_EQ(lights["lights"][0]["name"], "L07");
+  for (int c = 0; c < 3; ++c) {
+    EXPECT_NEAR(lights["lights"][0]["intensity"][c].get<double>() / intensity[c], 1.0, 1e-3) << c;
+    EXPECT_EQ(lights["lights"][0]["position"][c].get<double>(), light[c]);
+  }
+  Json scene = Json::object();
+  scene["format"] = "ivory.scene/1";
+  scene["cameras"] = cameras["cameras"];
+  scene["lights"] = lights["lights"];
+  Scene loaded;
+  SceneLoadOptions o;
+  o.load_meshes = o.load_photos = false;
+  EXPECT_TRUE(ParseScene(scene.dump(), "pasted", out, o, &loaded, &error)) << error;
 }
 
 }  // namespace
