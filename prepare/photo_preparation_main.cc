@@ -46,6 +46,9 @@ DEFINE_string(masks, "",
 DEFINE_double(highlight_threshold, 0.25,
               "--highlights: a pixel is a highlight where its specular share (S - k|UV|)/S "
               "exceeds this.");
+DEFINE_int32(highlight_smoothing, 1,
+             "--highlights: S, U, V averaged over (2N+1)^2 valid pixels before the share is "
+             "taken (noise in the small chroma of teeth); 0: per pixel.");
 DEFINE_string(light_color, "1,1,1", "--highlights: the light's linear RGB colour (any scale).");
 DEFINE_string(light_scene, "",
               "--highlights: take the light's colour from this JSON's lights[] (a scene.json or a "
@@ -186,6 +189,7 @@ int RunPhotos() {
   // Highlight inputs checked before PreparePhotos writes anything.
   HighlightOptions highlight;
   highlight.threshold = FLAGS_highlight_threshold;
+  highlight.smoothing_radius = FLAGS_highlight_smoothing;
   std::vector<Image> masks;
   const std::vector<std::string> mask_files = SplitList(FLAGS_masks);
   if (FLAGS_highlights) {

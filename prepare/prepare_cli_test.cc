@@ -264,6 +264,31 @@ TEST_F(PrepareCliTest, PhotosAndLightsBadInputExitsTwoWritingNothing) {
   EXPECT_EQ(prepared.pixels[0], 0.f);  // the photo minus itself
   EXPECT_TRUE(std::filesystem::exists(good + "/photo_valid.png"));
 
+  // --highlights: a yellow photo with a white blob at (2, 2) and the user's mask off at (7, 5).
+  Image glossy(8, 6, 3), user(8, 6, 1);
+  for (int y = 0; y < 6; ++y) {
+    for (int x = 0; x < 8; ++x) {
+      const float shade = 0.2f + 0.02f * x, spec = (x == 2 && y == 2) ? 0.5f : 0.f;
+      glossy.at(x, y, 0) = 0.8f * shade + spec;
+      glossy.at(x, y, 1) = 0.6f * shade + spec;
+      glossy.at(x, y, 2) = 0.3f * shade + spec;
+      user.at(x, y, 0) = x == 7 && y == 5 ? 0.f : 1.f;
+    }
+  }
+  ASSERT_TRUE(WriteExr(dir_ / "glossy.exr", glossy, &error)) << error;
+  ASSERT_TRUE(WriteMaskPng(dir_ / "user.png", user, &error)) << error;
+  const CommandResult hl = RunCommand(kPrepare + " --photos=" + dir_ / "glossy.exr" +
+                                      " --highlights --masks=" + dir_ / "user.png" +
+                                      " --highlight_smoothing=0 --out=" + good);
+  ASSERT_EQ(hl.status, 0) << hl.output;
+  EXPECT_NE(hl.output.find("1 highlight pixels of 47 valid"), std::string::npos) << hl.output;
+  Image mask;
+  ASSERT_TRUE(ReadImageRaw(good + "/glossy_mask.png", &mask, &error)) << error;
+  EXPECT_EQ(mask.at(2, 2, 0), 0.f);  // the highlight
+  EXPECT_EQ(mask.at(7, 5, 0), 0.f);  // the user's mask
+  EXPECT_EQ(mask.at(3, 2, 0), 1.f);
+  EXPECT_TRUE(std::filesystem::exists(good + "/glossy_highlights.png"));
+
   const std::string lights =
       " --reference_sphere=0,0,0,10 --reference_albedo=0.5,0.5,0.5 "
       "--cameras=" +
