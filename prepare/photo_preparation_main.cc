@@ -321,12 +321,17 @@ int RunLights() {
   if (FLAGS_cameras.empty()) return Fail("--light_positions needs --cameras=FILE");
   Camera camera;
   if (!LoadCamera(FLAGS_cameras, FLAGS_camera, &camera, &error)) return Fail(error);
+  Image mask;
+  if (!FLAGS_reference_mask.empty()) {
+    if (!ReadImageRaw(FLAGS_reference_mask, &mask, &error)) return Fail(error);
+    if (mask.width != camera.width || mask.height != camera.height) {
+      return Fail(FLAGS_reference_mask + ": the mask is " + std::to_string(mask.width) + "x" +
+                  std::to_string(mask.height) + " but camera " + camera.name + " is " +
+                  std::to_string(camera.width) + "x" + std::to_string(camera.height));
+    }
+  }
   std::vector<LightRow> rows;
   if (!ReadLightCsv(FLAGS_light_positions, &rows, &error)) return Fail(error);
-  Image mask;
-  if (!FLAGS_reference_mask.empty() && !ReadImageRaw(FLAGS_reference_mask, &mask, &error)) {
-    return Fail(error);
-  }
   Json lights = Json::array();
   std::vector<LightEstimate> estimates;
   for (const LightRow& row : rows) {

@@ -305,6 +305,9 @@ TEST_F(PrepareCliTest, PhotosAndLightsBadInputExitsTwoWritingNothing) {
       {" --photos=" + dir_ / "photo.exr" + " --highlights --masks=" + dir_ / "small.exr",
        "small.exr", "the mask is 4x4 but"},
       {" --light_positions=" + dir_ / "lights.csv" + lights, "lights.csv", "line 2: y is missing"},
+      {" --light_positions=" + dir_ / "lights.csv" + lights +
+           " --reference_mask=" + dir_ / "small.exr",
+       "small.exr", "the mask is 4x4 but camera c is 8x6"},
       {" --light_positions=" + dir_ / "lights.csv" + lights + " --camera=nope", "cameras.json",
        "no camera named \"nope\""},
       {" --light_positions=" + dir_ / "lights.csv" +
