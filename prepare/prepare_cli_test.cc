@@ -2,11 +2,13 @@
 // into a scene, and each bad input exits 2 naming the file and the problem, writing nothing.
 #include <gtest/gtest.h>
 
+#include <cmath>
 #include <filesystem>
 #include <fstream>
 #include <sstream>
 
 #include "data/file_util.h"
+#include "data/image.h"
 #include "data/json_reader.h"
 #include "data/scene.h"
 #include "prepare/solid_check.h"
@@ -225,6 +227,158 @@ TEST_F(PrepareCliTest, AnOuterScanBecomesAToothTheValidatorAccepts) {
     EXPECT_NE(b.output.find(k.problem), std::string::npos) << k.args << "\n" << b.output;
     EXPECT_FALSE(std::filesystem::exists(bad)) << k.args;
   }
+}
+
+// Photos and light calibration (issue 18): a photo prepared through the binary, and each bad
+// input exits 2 naming the file and the value, writing nothing.
+TEST_F(PrepareCliTest, PhotosAndLightsBadInputExitsTwoWritingNothing) {
+  std::string error;
+  Image photo(8, 6, 3), small(4, 4, 3);
+  for (float& v : photo.pixels) v = 0.25f;
+  ASSERT_TRUE(WriteExr(dir_ / "photo.exr", photo, &error)) << error;
+  ASSERT_TRUE(WriteExr(dir_ / "small.exr", small, &error)) << error;
+  std::ofstream(dir_ / "not_an_image.png") << "hello";
+  std::ofstream(dir_ / "three.csv") << "a,0.1,0.2,0.3,0.1,0.2,0.3\nb,0.3,0.2,0.1,0.3,0.2,0.1\n"
+                                       "c,0.5,0.5,0.1,0.5,0.5,0.1\n";
+  std::ofstream(dir_ / "lights.csv") << "name,x,y,z,photo\nL00,0,,100,photo.exr\n";
+  Json cameras = Json::object();
+  cameras["cameras"] = Json::array({Json::object(
+      {{"name", "c"},
+       {"width", 8},
+       {"height", 6},
+       {"fx", 10.0},
+       {"fy", 10.0},
+       {"cx", 4.0},
+       {"cy", 3.0},
+       {"world_to_camera", Json::array({Json::array({1, 0, 0, 0}), Json::array({0, 1, 0, 0}),
+                                        Json::array({0, 0, 1, 50})})}})});
+  ASSERT_TRUE(WriteFileAtomic(dir_ / "cameras.json", cameras.dump(), &error)) << error;
+
+  // A good run: the linear EXR and the valid mask beside... here in --out.
+  const std::string good = dir_ / "good";
+  const CommandResult ok = RunCommand(kPrepare + " --photos=" + dir_ / "photo.exr" +
+                                      " --black_frame=" + dir_ / "photo.exr" + " --out=" + good);
+  ASSERT_EQ(ok.status, 0) << ok.output;
+  Image prepared;
+  ASSERT_TRUE(ReadImage(good + "/photo_linear.exr", &prepared, &error)) << error;
+  EXPECT_EQ(prepared.pixels[0], 0.f);  // the photo minus itself
+  EXPECT_TRUE(std::filesystem::exists(good + "/photo_valid.png"));
+
+  // --highlights: a yellow photo with a white blob at (2, 2) and the user's mask off at (7, 5).
+  Image glossy(8, 6, 3), user(8, 6, 1);
+  for (int y = 0; y < 6; ++y) {
+    for (int x = 0; x < 8; ++x) {
+      const float shade = 0.2f + 0.02f * x, spec = (x == 2 && y == 2) ? 0.5f : 0.f;
+      glossy.at(x, y, 0) = 0.8f * shade + spec;
+      glossy.at(x, y, 1) = 0.6f * shade + spec;
+      glossy.at(x, y, 2) = 0.3f * shade + spec;
+      user.at(x, y, 0) = x == 7 && y == 5 ? 0.f : 1.f;
+    }
+  }
+  ASSERT_TRUE(WriteExr(dir_ / "glossy.exr", glossy, &error)) << error;
+  ASSERT_TRUE(WriteMaskPng(dir_ / "user.png", user, &error)) << error;
+  const CommandResult hl = RunCommand(kPrepare + " --photos=" + dir_ / "glossy.exr" +
+                                      " --highlights --masks=" + dir_ / "user.png" +
+                                      " --highlight_smoothing=0 --out=" + good);
+  ASSERT_EQ(hl.status, 0) << hl.output;
+  EXPECT_NE(hl.output.find("1 highlight pixels of 47 valid"), std::string::npos) << hl.output;
+  Image mask;
+  ASSERT_TRUE(ReadImageRaw(good + "/glossy_mask.png", &mask, &error)) << error;
+  EXPECT_EQ(mask.at(2, 2, 0), 0.f);  // the highlight
+  EXPECT_EQ(mask.at(7, 5, 0), 0.f);  // the user's mask
+  EXPECT_EQ(mask.at(3, 2, 0), 1.f);
+  EXPECT_TRUE(std::filesystem::exists(good + "/glossy_highlights.png"));
+
+  const std::string lights =
+      " --reference_sphere=0,0,0,10 --reference_albedo=0.5,0.5,0.5 "
+      "--cameras=" +
+      dir_ / "cameras.json";
+  struct Case {
+    std::string args, file, problem;
+  } cases[] = {
+      {" --photos=" + dir_ / "photo.exr" + " --black_frame=" + dir_ / "small.exr", "small.exr",
+       "the black frame is 4x4 but"},
+      {" --photos=" + dir_ / "photo.exr" + " --color_chart=" + dir_ / "three.csv", "three.csv",
+       "3 colour-chart patch(es); a 3x3 colour matrix needs at least 4"},
+      {" --photos=" + dir_ / "not_an_image.png", "not_an_image.png", "cannot read image"},
+      {" --photos=" + dir_ / "photo.exr" + " --saturation=1.5", "--saturation", "(0, 1]"},
+      {" --photos=" + dir_ / "photo.exr" + " --highlights --masks=" + dir_ / "small.exr",
+       "small.exr", "the mask is 4x4 but"},
+      {" --light_positions=" + dir_ / "lights.csv" + lights, "lights.csv", "line 2: y is missing"},
+      {" --light_positions=" + dir_ / "lights.csv" + lights +
+           " --reference_mask=" + dir_ / "small.exr",
+       "small.exr", "the mask is 4x4 but camera c is 8x6"},
+      {" --light_positions=" + dir_ / "lights.csv" + lights + " --camera=nope", "cameras.json",
+       "no camera named \"nope\""},
+      {" --light_positions=" + dir_ / "lights.csv" +
+           " --reference_sphere=0,0,0 --reference_albedo=0.5,0.5,0.5",
+       "--reference_sphere=0,0,0", "expected 4"},
+  };
+  for (const Case& c : cases) {
+    const std::string out = dir_ / "bad";
+    const CommandResult r = RunCommand(kPrepare + c.args + " --out=" + out);
+    EXPECT_EQ(r.status, 2) << c.args << "\n" << r.output;
+    EXPECT_NE(r.output.find(c.file), std::string::npos) << c.args << "\n" << r.output;
+    EXPECT_NE(r.output.find(c.problem), std::string::npos) << c.args << "\n" << r.output;
+    EXPECT_FALSE(std::filesystem::exists(out)) << c.args;
+  }
+  // Beside the originals (no --out): nothing written there either.
+  const CommandResult beside = RunCommand(kPrepare + " --photos=" + dir_ / "photo.exr" +
+                                          " --black_frame=" + dir_ / "small.exr");
+  EXPECT_EQ(beside.status, 2) << beside.output;
+  EXPECT_FALSE(std::filesystem::exists(dir_ / "photo_linear.exr"));
+}
+
+// --light_positions end to end: a photo of a Lambertian plane written from the formula (pixel
+// centres, L = albedo/pi I cos / r^2), its light's intensity back in lights.json, which a scene
+// accepts.
+TEST_F(PrepareCliTest, LightIntensitiesFromAReferencePlane) {
+  const int w = 16, h = 12;
+  const double f = 20, albedo = 0.5;
+  const Eigen::Vector3d light(10, 5, -80), intensity(2e4, 3e4, 4e4);
+  Image photo(w, h, 3);
+  for (int y = 0; y < h; ++y) {
+    for (int x = 0; x < w; ++x) {
+      // Camera at (0, 0, -50) looking along +z; the plane z = 0.
+      const Eigen::Vector3d d((x + 0.5 - w / 2.0) / f, (y + 0.5 - h / 2.0) / f, 1.0);
+      const Eigen::Vector3d hit = Eigen::Vector3d(0, 0, -50) + 50 * d;
+      const Eigen::Vector3d to_light = light - hit;
+      const double r2 = to_light.squaredNorm(), cos = -to_light.z() / std::sqrt(r2);
+      for (int c = 0; c < 3; ++c) {
+        photo.at(x, y, c) = static_cast<float>(albedo / M_PI * intensity[c] * cos / r2);
+      }
+    }
+  }
+  std::string error;
+  ASSERT_TRUE(MakeDirectories(dir_ / "ref", &error));
+  ASSERT_TRUE(WriteExr(dir_ / "ref/L07.exr", photo, &error)) << error;
+  std::ofstream(dir_ / "lights.csv") << "name,x,y,z,photo\nL07,10,5,-80,ref/L07.exr\n";
+  Json cameras = Json::parse(R"({"cameras": [{"name": "c", "width": 16, "height": 12,
+      "fx": 20.0, "fy": 20.0, "cx": 8.0, "cy": 6.0,
+      "world_to_camera": [[1, 0, 0, 0], [0, 1, 0, 0], [0, 0, 1, 50]]}]})");
+  ASSERT_TRUE(WriteFileAtomic(dir_ / "cameras.json", cameras.dump(), &error)) << error;
+  const std::string out = dir_ / "lights_out";
+  const CommandResult r = RunCommand(kPrepare + " --light_positions=" + dir_ / "lights.csv" +
+                                     " --reference_plane=0,0,0,0,0,-1 --reference_albedo=0.5,0.5,"
+                                     "0.5 --cameras=" +
+                                     dir_ / "cameras.json" + " --out=" + out);
+  ASSERT_EQ(r.status, 0) << r.output;
+  Json lights;
+  ASSERT_TRUE(ParseJsonText(Slurp(out + "/lights.json"), "lights.json", &lights, &error)) << error;
+  ASSERT_EQ(lights["lights"].size(), 1u);
+  EXPECT_EQ(lights["lights"][0]["name"], "L07");
+  for (int c = 0; c < 3; ++c) {
+    EXPECT_NEAR(lights["lights"][0]["intensity"][c].get<double>() / intensity[c], 1.0, 1e-3) << c;
+    EXPECT_EQ(lights["lights"][0]["position"][c].get<double>(), light[c]);
+  }
+  Json scene = Json::object();
+  scene["format"] = "ivory.scene/1";
+  scene["cameras"] = cameras["cameras"];
+  scene["lights"] = lights["lights"];
+  Scene loaded;
+  SceneLoadOptions o;
+  o.load_meshes = o.load_photos = false;
+  EXPECT_TRUE(ParseScene(scene.dump(), "pasted", out, o, &loaded, &error)) << error;
 }
 
 }  // namespace

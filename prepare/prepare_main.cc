@@ -16,6 +16,7 @@
 #include "model/literature.h"
 #include "prepare/camera_prepare.h"
 #include "prepare/dentin_modes.h"
+#include "prepare/photo_preparation_main.h"
 #include "prepare/tooth_from_scan.h"
 #include "prepare/tooth_from_solids.h"
 
@@ -442,5 +443,7 @@ int main(int argc, char** argv) {
       "text models, and photos undistorted to their pinholes.");
   gflags::ParseCommandLineFlags(&argc, &argv, true);
   google::InitGoogleLogging(argv[0]);
+  // --photos / --light_positions: photo_preparation_main.cc (issue 18).
+  if (ivory::PhotoPreparationRequested()) return ivory::PhotoPreparationMain();
   return ivory::Main();
 }
