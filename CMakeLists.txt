@@ -48,6 +48,20 @@ find_package(Threads REQUIRED)
 # pkg-config avoids both.
 pkg_check_modules(OIIO REQUIRED IMPORTED_TARGET OpenImageIO)
 pkg_check_modules(CAIRO REQUIRED IMPORTED_TARGET cairo)  # solver/convergence_plot's PNG and SVG
+# `mpirun -np N ivory_solve` (solver/distributed.h): on when MPI is found, except in the
+# sanitizer and fuzz builds (OpenMPI's own allocations would be reported as leaks there).
+# MPI's C API from C++ (the project enables no C compiler); not the deprecated C++ bindings.
+set(MPI_CXX_SKIP_MPICXX ON)
+find_package(MPI COMPONENTS CXX QUIET)
+if(MPI_CXX_FOUND AND NOT IVORY_SANITIZE AND NOT IVORY_FUZZ)
+  set(_ivory_mpi_default ON)
+else()
+  set(_ivory_mpi_default OFF)
+endif()
+option(IVORY_MPI "Build ivory_solve for mpirun (distributed solve)" ${_ivory_mpi_default})
+if(IVORY_MPI AND NOT MPI_CXX_FOUND)
+  message(FATAL_ERROR "IVORY_MPI is on but no MPI was found (apt-get install libopenmpi-dev)")
+endif()
 
 enable_testing()
 include(GoogleTest)

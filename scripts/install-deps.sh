@@ -15,6 +15,7 @@ packages=(
   libcairo2-dev  # solver/convergence_plot: PNG and SVG plots with real fonts
   fonts-dejavu-core  # the fonts Cairo and OpenImageIO's render_text draw with
   chromium  # tests/report_browser_test.sh: report.html loaded in a real browser
+  libopenmpi-dev openmpi-bin  # solver/distributed: mpirun -np N ivory_solve (tests/mpi_solve_test.sh)
 )
 
 missing=()

@@ -1,4 +1,8 @@
 ivory_module(solver ivory_render ivory_data ivory_model Ceres::ceres PkgConfig::CAIRO)
+if(IVORY_MPI)
+  target_link_libraries(ivory_solver PUBLIC MPI::MPI_CXX)
+  target_compile_definitions(ivory_solver PRIVATE IVORY_HAVE_MPI)
+endif()
 if(EXISTS ${CMAKE_CURRENT_SOURCE_DIR}/solve_main.cc)
   add_executable(ivory_solve solve_main.cc)
   target_link_libraries(ivory_solve PRIVATE ivory_solver gflags glog::glog)

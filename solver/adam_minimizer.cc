@@ -96,6 +96,7 @@ MinimizerSummary AdamMinimizer::Minimize(AdamState* state) {
                    << "), learning rate damped to " << state->divergence.damping << "x";
     }
     const std::vector<ceres::ResidualBlockId> batch = DrawBatch(t);
+    if (before_batch_evaluation) before_batch_evaluation(batch);
     ceres::Problem::EvaluateOptions eval;
     eval.parameter_blocks = blocks_;
     eval.residual_blocks = batch;

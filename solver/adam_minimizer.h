@@ -73,6 +73,9 @@ class AdamMinimizer {
   // After before_evaluation: the loss to watch for divergence at the current iterate (NaN when
   // not evaluated at this step); unset: no divergence detection.
   std::function<MonitoredLoss()> monitored_loss;
+  // Just before each Problem::Evaluate: the residual blocks it evaluates (the minibatch, or
+  // all), e.g. so that only their photos are rendered.
+  std::function<void(const std::vector<ceres::ResidualBlockId>&)> before_batch_evaluation;
 
   // Runs until options.max_iterations steps have been taken in total (counting `state`'s);
   // then, with averaging, stores the iterate average in the blocks. Returns early (iterate in

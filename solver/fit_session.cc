@@ -1,6 +1,7 @@
 #include "solver/fit_session.h"
 
 #include <glog/logging.h>
+#include <unistd.h>
 
 #include <array>
 #include <cmath>
@@ -15,6 +16,7 @@
 #include "model/parameter_transforms.h"
 #include "render/progress_bar.h"
 #include "solver/dentin_admissibility.h"
+#include "solver/distributed.h"
 #include "solver/information_matrix.h"
 
 namespace ivory {
@@ -25,7 +27,21 @@ namespace {
 
 constexpr double kNaN = std::numeric_limits<double>::quiet_NaN();
 
-extern "C" void HandleStopSignal(int) { g_stop_requested.store(true); }
+// Set by InstallStopHandlers on the first of several processes: under mpirun a SIGTERM also
+// comes when another process of the job died, and the job ends without a last checkpoint.
+bool g_say_why_stopped = false;
+constexpr char kDistributedStopMessage[] =
+    "ivory_solve: stop requested (SIGINT/SIGTERM); if another process of the job died, the job "
+    "ends now: the last checkpoint in --out is intact, continue with --resume\n";
+
+extern "C" void HandleStopSignal(int) {
+  g_stop_requested.store(true);
+  if (g_say_why_stopped) {
+    // write(2) is async-signal-safe.
+    if (write(STDERR_FILENO, kDistributedStopMessage, sizeof(kDistributedStopMessage) - 1) < 0) {
+    }
+  }
+}
 
 std::string FormatLoss(double v) {
   char buf[32];
@@ -36,6 +52,8 @@ std::string FormatLoss(double v) {
 }  // namespace
 
 void InstallStopHandlers() {
+  const ProcessGroup& group = ProcessGroup::World();
+  g_say_why_stopped = group.size() > 1 && group.root();
   std::signal(SIGINT, HandleStopSignal);
   std::signal(SIGTERM, HandleStopSignal);
 }
@@ -83,8 +101,7 @@ MonitoredLoss FitSession::HoldoutLossWithError() {
   evaluator_->set_seed(base_seed_);
   std::array<double, kLossBatches> batches{};
   double sum = 0;
-  for (int i : holdout_) {
-    const PhotoEvaluation e = evaluator_->EvaluatePhoto(i, false);
+  for (const PhotoEvaluation& e : evaluator_->EvaluatePhotos(holdout_, false)) {
     sum += e.loss;
     for (int b = 0; b < kLossBatches; ++b) batches[b] += e.batch_loss[b];
   }
@@ -127,10 +144,20 @@ bool FitSession::Checkpoint(std::string* error) {
   state_.u = evaluator_->Unconstrained();
   state_.seconds = Elapsed();
   const std::vector<double> x = ToPhysical(state_.u, evaluator_->layout());
-  if (!WriteFitScene(options_.out_dir, original_, evaluator_->layout(), x, error)) return false;
-  if (!WriteSolverState(options_.out_dir + "/solver_state.json", state_, error)) return false;
+  // Every process holds the same state; the first one writes it.
+  const ProcessGroup& group = ProcessGroup::World();
+  bool ok = true;
+  if (group.root()) {
+    ok = WriteFitScene(options_.out_dir, original_, evaluator_->layout(), x, error) &&
+         WriteSolverState(options_.out_dir + "/solver_state.json", state_, error) &&
+         WriteConvergenceCsv(error);
+  }
+  if (!group.RootsValue(ok)) {
+    if (!group.root()) *error = "rank 0 could not write the checkpoint";
+    return false;
+  }
   last_checkpoint_iteration_ = state_.iteration;
-  return WriteConvergenceCsv(error);
+  return true;
 }
 
 std::vector<const ParameterBlock*> FitSession::FreeBlocksInOrder(
@@ -260,7 +287,11 @@ bool FitSession::Run(bool* interrupted, std::string* error) {
     return false;
   }
   start_ = std::chrono::steady_clock::now();
-  if (!MakeDirectories(options_.out_dir, error)) return false;
+  const ProcessGroup& group = ProcessGroup::World();
+  if (!group.RootsValue(!group.root() || MakeDirectories(options_.out_dir, error))) {
+    if (!group.root()) *error = "rank 0 could not make " + options_.out_dir;
+    return false;
+  }
   if (options_.resume) {
     const std::string path = options_.out_dir + "/solver_state.json";
     if (!ReadSolverState(path, &state_, error)) return false;
@@ -314,7 +345,7 @@ bool FitSession::Run(bool* interrupted, std::string* error) {
   evaluator_->set_seed(base_seed_);
   evaluator_->SetUnconstrained(problem_->u().data());
   double loss = 0;
-  for (int i : training_) loss += evaluator_->EvaluatePhoto(i, false).loss;
+  for (const PhotoEvaluation& e : evaluator_->EvaluatePhotos(training_, false)) loss += e.loss;
   AppendRow(static_cast<int>(options_.schedule.size()) - 1, loss, HoldoutLoss(),
             evaluator_->Unconstrained());
   return Checkpoint(error);
@@ -332,13 +363,17 @@ double FitSession::BeginStochasticStep(int stage, int t, double* holdout_se) {
 }
 
 bool FitSession::StopDue() {
+  StopReason local = StopReason::kNone;
   if (g_stop_requested.load()) {
-    stop_reason_ = StopReason::kStopRequest;
+    local = StopReason::kStopRequest;
   } else if (options_.max_seconds > 0 &&
              std::chrono::duration<double>(std::chrono::steady_clock::now() - start_).count() >=
                  options_.max_seconds) {
-    stop_reason_ = StopReason::kTimeBudget;
+    local = StopReason::kTimeBudget;
   }
+  // Every process stops at the same iteration: a stop request that reached one reaches all.
+  const int agreed = ProcessGroup::World().MaxOverProcesses(static_cast<int>(local));
+  if (agreed != 0) stop_reason_ = static_cast<StopReason>(agreed);
   return stop_reason_ != StopReason::kNone;
 }
 
@@ -401,6 +436,9 @@ bool FitSession::RunAdamStage(int stage, bool* interrupted, std::string* error) 
     holdout = BeginStochasticStep(stage, t, &holdout_se);
   };
   minimizer.monitored_loss = [&] { return MonitoredLoss{holdout, holdout_se}; };
+  minimizer.before_batch_evaluation = [&](const std::vector<ceres::ResidualBlockId>& batch) {
+    problem_->SetNextEvaluation(batch);
+  };
   minimizer.after_step = [&](const AdamIteration& it, const AdamState& s) {
     state_.adam = s;
     safeguards_.reverts += it.reverted;
@@ -531,8 +569,9 @@ bool FitSession::RunGaussNewtonStage(int stage, bool* interrupted, std::string* 
       const auto& current = problem_->last_batch_losses();
       std::array<double, kLossBatches> d{};
       bool finite = true;
+      const std::vector<PhotoEvaluation> candidate = evaluator_->EvaluatePhotos(training_, false);
       for (size_t i = 0; i < training_.size(); ++i) {
-        const PhotoEvaluation e = evaluator_->EvaluatePhoto(training_[i], false);
+        const PhotoEvaluation& e = candidate[i];
         finite = finite && std::isfinite(e.loss);
         for (int b = 0; b < kLossBatches; ++b) d[b] += e.batch_loss[b] - current[i][b];
       }

@@ -1,5 +1,6 @@
 #include "solver/grid_search_init.h"
 
+#include <glog/logging.h>
 #include <tbb/parallel_for.h>
 #include <tbb/task_arena.h>
 
@@ -11,6 +12,7 @@
 
 #include "render/renderer.h"
 #include "render/volume_path_tracer.h"
+#include "solver/distributed.h"
 
 namespace ivory {
 namespace {
@@ -43,6 +45,26 @@ struct Moments {
         d(2 * max_order + 1, Rgb::Zero()),
         daa(d),
         dbb(d) {}
+  // As doubles (for the exchange between processes): a, b, d, daa, dbb, RGB each.
+  std::vector<double> Flatten() const {
+    std::vector<double> out;
+    for (const std::vector<Rgb>* v : {&a, &b, &d, &daa, &dbb}) {
+      for (const Rgb& c : *v) out.insert(out.end(), {c[0], c[1], c[2]});
+    }
+    return out;
+  }
+  static Moments Unflatten(const std::vector<double>& in, int max_order) {
+    Moments m(max_order);
+    size_t at = 0;
+    for (std::vector<Rgb>* v : {&m.a, &m.b, &m.d, &m.daa, &m.dbb}) {
+      for (Rgb& c : *v) {
+        c = Rgb(in[at], in[at + 1], in[at + 2]);
+        at += 3;
+      }
+    }
+    CHECK_EQ(at, in.size()) << "grid search: malformed moments";
+    return m;
+  }
   void Add(const Moments& o) {
     for (size_t k = 0; k < a.size(); ++k) a[k] += o.a[k], b[k] += o.b[k];
     for (size_t m = 0; m < d.size(); ++m) {
@@ -296,37 +318,53 @@ bool GridSearchInitialization(const Scene& scene, const GridSearchOptions& optio
   best.error = Rgb::Constant(std::numeric_limits<double>::infinity());
   tbb::task_arena arena(threads);
 
+  // The (density, anisotropy) cells are shared out over the processes; each renders its
+  // cells' photos and sums their moments in photo order; the sums are exchanged and the search
+  // below runs over every cell in order on every process, so its result does not depend on
+  // the number of processes.
+  const ProcessGroup& group = ProcessGroup::World();
+  const int num_cells = num_sigma * num_g;
+  const int photos_per_cell = static_cast<int>(targets.size());
+  const int total_renders_here =
+      photos_per_cell * ((num_cells - group.rank() + group.size() - 1) / group.size());
+  auto cell_moments = [&](int cell) {
+    const int is = cell / num_g, ig = cell % num_g;
+    Medium candidate;
+    candidate.sigma_t = Rgb::Constant(sigmas[is]);
+    candidate.albedo = Rgb::Ones();
+    candidate.phase = GridSearchPhase(Rgb::Constant(gs[ig]));
+    for (Tooth& tooth : work.teeth) tooth.enamel = tooth.dentin = candidate;
+
+    std::vector<Moments> photo_moments(targets.size());
+    auto render_photo = [&](size_t i) {
+      const auto bins_a =
+          tracer->RenderAlbedoPowers(targets[i].camera, targets[i].light, max_order, render);
+      const auto bins_b =
+          tracer->RenderAlbedoPowers(targets[i].camera, targets[i].light, max_order, render_b);
+      photo_moments[i] = PhotoMoments(bins_a, bins_b, targets[i], max_order);
+    };
+    if (photo_parallel) {
+      arena.execute([&] {
+        tbb::parallel_for(size_t(0), targets.size(), [&](size_t i) { render_photo(i); });
+      });
+      renders_done += static_cast<int>(targets.size());
+      if (options.progress) options.progress(renders_done, total_renders_here);
+    } else {
+      for (size_t i = 0; i < targets.size(); ++i) {
+        render_photo(i);
+        if (options.progress) options.progress(++renders_done, total_renders_here);
+      }
+    }
+    // Summed in photo order: the result does not depend on the thread count.
+    Moments sum(max_order);
+    for (const Moments& pm : photo_moments) sum.Add(pm);
+    return sum.Flatten();
+  };
+  const std::vector<std::vector<double>> cells = group.GatherItems(num_cells, cell_moments);
+
   for (int is = 0; is < num_sigma; ++is) {
     for (int ig = 0; ig < num_g; ++ig) {
-      Medium candidate;
-      candidate.sigma_t = Rgb::Constant(sigmas[is]);
-      candidate.albedo = Rgb::Ones();
-      candidate.phase = GridSearchPhase(Rgb::Constant(gs[ig]));
-      for (Tooth& tooth : work.teeth) tooth.enamel = tooth.dentin = candidate;
-
-      std::vector<Moments> photo_moments(targets.size());
-      auto render_photo = [&](size_t i) {
-        const auto bins_a =
-            tracer->RenderAlbedoPowers(targets[i].camera, targets[i].light, max_order, render);
-        const auto bins_b =
-            tracer->RenderAlbedoPowers(targets[i].camera, targets[i].light, max_order, render_b);
-        photo_moments[i] = PhotoMoments(bins_a, bins_b, targets[i], max_order);
-      };
-      if (photo_parallel) {
-        arena.execute([&] {
-          tbb::parallel_for(size_t(0), targets.size(), [&](size_t i) { render_photo(i); });
-        });
-        renders_done += static_cast<int>(targets.size());
-        if (options.progress) options.progress(renders_done, total_renders);
-      } else {
-        for (size_t i = 0; i < targets.size(); ++i) {
-          render_photo(i);
-          if (options.progress) options.progress(++renders_done, total_renders);
-        }
-      }
-      // Summed in photo order: the result does not depend on the thread count.
-      Moments sum(max_order);
-      for (const Moments& pm : photo_moments) sum.Add(pm);
+      const Moments sum = Moments::Unflatten(cells[is * num_g + ig], max_order);
 
       for (double albedo : albedos) {
         const Rgb cr_a = Polynomial(sum.a, albedo);  // Σ C_a ref

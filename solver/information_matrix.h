@@ -9,6 +9,7 @@
 
 #include <Eigen/Core>
 #include <cstdint>
+#include <functional>
 #include <vector>
 
 #include "data/scene.h"
@@ -25,14 +26,20 @@ struct InformationEstimate {
   Eigen::MatrixXd weighted;
 };
 
+// The per-photo row weights of EstimateInformation: one weight per Jacobian row (3 per pixel)
+// of the q-th photo of the list.
+using RowWeights = std::function<std::vector<double>(int q)>;
+
 // `parameters`: layout indices (LayoutOf(tracer.scene())); `photos`: indices into
 // tracer.scene().images (masks loaded). Each Jacobian is rendered with `render` (spp, threads,
 // max_depth); the seeds are derived from `seed`, the photo and the render. `row_weights`, when
-// given, holds one weight per Jacobian row (3 per pixel) for each entry of `photos`.
-InformationEstimate EstimateInformation(
-    const VolumePathTracer& tracer, const std::vector<int>& photos,
-    const std::vector<int>& parameters, RenderOptions render, uint64_t seed,
-    const std::vector<std::vector<double>>* row_weights = nullptr);
+// set, is called once per photo, by the process that renders it (the estimate is collective:
+// the photos are shared out over ProcessGroup::World() and their terms summed in list order on
+// every process, so that the result does not depend on the number of processes).
+InformationEstimate EstimateInformation(const VolumePathTracer& tracer,
+                                        const std::vector<int>& photos,
+                                        const std::vector<int>& parameters, RenderOptions render,
+                                        uint64_t seed, const RowWeights& row_weights = nullptr);
 
 }  // namespace ivory
 

@@ -45,15 +45,18 @@ bool EstimateParameterCovariance(const Scene& scene, const std::vector<int>& pho
   const double samples_per_photo_pixel =
       double(options.photo_spp) * options.downsample * options.downsample;
 
-  // ---- Per-pixel variance of each photo, from the spread of repeated renders.
-  std::vector<std::vector<double>> variances;
-  for (int photo_index : photos) {
+  // ---- Per-pixel variance of each photo, from the spread of repeated renders (by the
+  // process that renders the photo's Jacobians: EstimateInformation's row weights).
+  auto variance_of = [&](int q) {
+    const int photo_index = photos[q];
     const Photo& photo = scene.images[photo_index];
+    RenderOptions variance_render = render;
     std::vector<std::vector<Rgb>> renders;
-    render.spp = options.variance_spp;
+    variance_render.spp = options.variance_spp;
     for (int r = 0; r < options.variance_renders; ++r) {
-      render.seed = options.seed * 1000003u + 7u * photo_index + 101u * (r + 1);
-      renders.push_back(tracer.RenderRadiance(photo.camera_index, photo.light_index, render));
+      variance_render.seed = options.seed * 1000003u + 7u * photo_index + 101u * (r + 1);
+      renders.push_back(
+          tracer.RenderRadiance(photo.camera_index, photo.light_index, variance_render));
     }
     const size_t pixels = renders[0].size();
     std::vector<double> variance(3 * pixels, 0.0);
@@ -67,12 +70,12 @@ bool EstimateParameterCovariance(const Scene& scene, const std::vector<int>& pho
       const Rgb per_sample = ss / (options.variance_renders - 1) * options.variance_spp;
       for (int c = 0; c < 3; ++c) variance[3 * p + c] = per_sample[c] / samples_per_photo_pixel;
     }
-    variances.push_back(std::move(variance));
-  }
+    return variance;
+  };
   // ---- A and B from two independent Jacobians of the expected image.
   render.spp = options.jacobian_spp;
   const InformationEstimate estimate =
-      EstimateInformation(tracer, photos, out.parameters, render, options.seed, &variances);
+      EstimateInformation(tracer, photos, out.parameters, render, options.seed, variance_of);
   const Eigen::MatrixXd& a = estimate.information;
   const Eigen::MatrixXd& b = estimate.weighted;
   const Eigen::VectorXd& a_null_variance = estimate.null_variance;

@@ -6,6 +6,8 @@
 
 #include <ceres/ceres.h>
 
+#include <vector>
+
 #include "solver/scene_evaluator.h"
 
 namespace ivory {
@@ -27,17 +29,27 @@ class PhotoCostFunction : public ceres::DynamicCostFunction {
 };
 
 // Deforms the dentin meshes (and sets every medium) once per evaluation point, before Ceres
-// evaluates the residual blocks: `u` is the Problem's parameter storage.
+// evaluates the residual blocks: `u` is the Problem's parameter storage. Then renders the
+// photos of the evaluation, shared out over the processes (SceneEvaluator::EvaluatePhotos),
+// so that each PhotoCostFunction only reads its photo's result: Ceres sums them in block order
+// on every process, as in one.
 class SceneUpdateCallback : public ceres::EvaluationCallback {
  public:
-  SceneUpdateCallback(SceneEvaluator* evaluator, const double* u) : evaluator_(evaluator), u_(u) {}
+  // `photos`: the photos of the residual blocks, in block order.
+  SceneUpdateCallback(SceneEvaluator* evaluator, const double* u, std::vector<int> photos)
+      : evaluator_(evaluator), u_(u), photos_(std::move(photos)) {}
+  // The photos that the next evaluation alone needs (a minibatch); after it, all again.
+  void set_next_photos(std::vector<int> photos) { next_ = std::move(photos); }
   void PrepareForEvaluation(bool evaluate_jacobians, bool new_evaluation_point) override {
     if (new_evaluation_point) evaluator_->SetUnconstrained(u_);
+    evaluator_->EvaluatePhotos(next_.empty() ? photos_ : next_, evaluate_jacobians);
+    next_.clear();
   }
 
  private:
   SceneEvaluator* evaluator_;
   const double* u_;
+  std::vector<int> photos_, next_;
 };
 
 }  // namespace ivory

@@ -1,5 +1,8 @@
 #include "solver/photo_problem.h"
 
+#include <glog/logging.h>
+
+#include <algorithm>
 #include <sstream>
 
 namespace ivory {
@@ -60,8 +63,8 @@ bool FitGroups::Fits(const std::string& name) const {
 
 PhotoProblem::PhotoProblem(SceneEvaluator* evaluator, const std::vector<int>& training,
                            const std::vector<double>& u)
-    : evaluator_(evaluator), u_(u) {
-  callback_ = std::make_unique<SceneUpdateCallback>(evaluator_, u_.data());
+    : evaluator_(evaluator), training_(training), u_(u) {
+  callback_ = std::make_unique<SceneUpdateCallback>(evaluator_, u_.data(), training);
   ceres::Problem::Options options;
   options.evaluation_callback = callback_.get();
   options.cost_function_ownership = ceres::TAKE_OWNERSHIP;
@@ -75,9 +78,18 @@ PhotoProblem::PhotoProblem(SceneEvaluator* evaluator, const std::vector<int>& tr
   last_batch_losses_.resize(training.size());  // never resized again: the sinks point into it
   for (size_t i = 0; i < training.size(); ++i) {
     residuals_.push_back(problem_->AddResidualBlock(
-        new PhotoCostFunction(evaluator_, training[i], &last_batch_losses_[i]), nullptr,
-        pointers));
+        new PhotoCostFunction(evaluator_, training[i], &last_batch_losses_[i]), nullptr, pointers));
   }
+}
+
+void PhotoProblem::SetNextEvaluation(const std::vector<ceres::ResidualBlockId>& blocks) {
+  std::vector<int> photos;
+  for (ceres::ResidualBlockId id : blocks) {
+    const auto at = std::find(residuals_.begin(), residuals_.end(), id);
+    CHECK(at != residuals_.end()) << "not a residual block of this problem";
+    photos.push_back(training_[at - residuals_.begin()]);
+  }
+  callback_->set_next_photos(std::move(photos));
 }
 
 std::vector<double*> PhotoProblem::SetFitGroups(const FitGroups& groups, bool phase_manifolds) {

@@ -44,6 +44,10 @@ class PhotoProblem {
     return last_batch_losses_;
   }
 
+  // The residual blocks that the next Problem::Evaluate evaluates, when not all (a minibatch):
+  // only their photos are rendered for it.
+  void SetNextEvaluation(const std::vector<ceres::ResidualBlockId>& blocks);
+
   // Holds every block outside `groups` constant; returns the free blocks' storage. With
   // `phase_manifolds`, the phase scalars of free media are held by a ceres::SubsetManifold
   // when groups.phase is off (for Ceres' solvers; Adam holds them with a zero step instead,
@@ -54,6 +58,7 @@ class PhotoProblem {
 
  private:
   SceneEvaluator* evaluator_;
+  std::vector<int> training_;
   std::vector<double> u_;
   std::unique_ptr<SceneUpdateCallback> callback_;
   std::unique_ptr<ceres::Problem> problem_;

@@ -1,11 +1,12 @@
 #include "solver/scene_evaluator.h"
 
-#include <cmath>
-
 #include <glog/logging.h>
 
 #include <algorithm>
+#include <cmath>
 #include <cstring>
+
+#include "solver/distributed.h"
 
 namespace ivory {
 
@@ -49,8 +50,32 @@ double SceneEvaluator::CountValid(const std::vector<int>& photos) const {
 
 std::vector<double> SceneEvaluator::Unconstrained() const { return u_; }
 
+void SceneEvaluator::set_dentin_interface_term(bool on) {
+  if (on != options_.dentin_interface_term) ForgetEvaluations();
+  options_.dentin_interface_term = on;
+}
+
+void SceneEvaluator::set_normaliser(double m) {
+  if (m != normaliser_) ForgetEvaluations();
+  normaliser_ = m;
+}
+
+void SceneEvaluator::set_seed(uint64_t seed) {
+  if (seed != options_.render.seed) ForgetEvaluations();
+  options_.render.seed = seed;
+}
+
+void SceneEvaluator::set_spp(int spp) {
+  if (spp != options_.render.spp) ForgetEvaluations();
+  options_.render.spp = spp;
+}
+
 void SceneEvaluator::SetUnconstrained(const double* u) {
   std::vector<double> new_u(u, u + layout_.size());
+  if (new_u.size() != u_.size() ||
+      std::memcmp(new_u.data(), u_.data(), new_u.size() * sizeof(double)) != 0) {
+    ForgetEvaluations();
+  }
   const std::vector<double> x = ToPhysical(new_u, layout_);
   std::vector<Eigen::Vector3d> old_weights;
   for (const Tooth& t : scene_->teeth) old_weights.push_back(t.dentin_weights);
@@ -72,6 +97,14 @@ double BatchSumStandardError(const std::array<double, kLossBatches>& batches) {
 }
 
 PhotoEvaluation SceneEvaluator::EvaluatePhoto(int index, bool gradient, bool keep_render) const {
+  if (!keep_render) {
+    const auto stored = stored_.find(index);
+    if (stored != stored_.end() && (!gradient || !stored->second.gradient_u.empty())) {
+      PhotoEvaluation e = stored->second;
+      if (!gradient) e.gradient_u.clear(), e.gradient_physical.clear();
+      return e;
+    }
+  }
   const Photo& photo = scene_->images[index];
   CHECK(!photo.image.pixels.empty()) << "photo " << photo.file << " is not loaded";
   PhotoEvaluation result;
@@ -104,6 +137,87 @@ PhotoEvaluation SceneEvaluator::EvaluatePhoto(int index, bool gradient, bool kee
   }
   if (keep_render) result.rendered = rendered;
   return result;
+}
+
+namespace {
+
+void PackStats(const RenderStats& s, std::vector<double>* out) {
+  out->insert(out->end(), {s.seconds, double(s.paths), double(s.rays), double(s.threads_used)});
+}
+
+RenderStats UnpackStats(const double* v) {
+  RenderStats s;
+  s.seconds = v[0];
+  s.paths = static_cast<uint64_t>(v[1]);
+  s.rays = static_cast<uint64_t>(v[2]);
+  s.threads_used = static_cast<int>(v[3]);
+  return s;
+}
+
+// One photo's evaluation as doubles: ρ_i, the batch losses, both passes' stats, then the
+// physical gradient and the render when present (each after its length). ∂ρ_i/∂u is not sent:
+// the receiver derives it from the physical gradient exactly as the sender did.
+std::vector<double> Pack(const PhotoEvaluation& e) {
+  std::vector<double> out;
+  out.push_back(e.loss);
+  out.insert(out.end(), e.batch_loss.begin(), e.batch_loss.end());
+  PackStats(e.image_stats, &out);
+  PackStats(e.gradient_stats, &out);
+  out.push_back(static_cast<double>(e.gradient_physical.size()));
+  out.insert(out.end(), e.gradient_physical.begin(), e.gradient_physical.end());
+  out.push_back(static_cast<double>(e.rendered.size()));
+  for (const Rgb& c : e.rendered) out.insert(out.end(), {c[0], c[1], c[2]});
+  return out;
+}
+
+PhotoEvaluation Unpack(const std::vector<double>& v) {
+  PhotoEvaluation e;
+  size_t at = 0;
+  e.loss = v[at++];
+  for (int b = 0; b < kLossBatches; ++b) e.batch_loss[b] = v[at++];
+  e.image_stats = UnpackStats(&v[at]);
+  e.gradient_stats = UnpackStats(&v[at + 4]);
+  at += 8;
+  const size_t gradient = static_cast<size_t>(v[at++]);
+  e.gradient_physical.assign(v.begin() + at, v.begin() + at + gradient);
+  at += gradient;
+  const size_t pixels = static_cast<size_t>(v[at++]);
+  e.rendered.resize(pixels);
+  for (size_t p = 0; p < pixels; ++p, at += 3) e.rendered[p] = Rgb(v[at], v[at + 1], v[at + 2]);
+  CHECK_EQ(at, v.size()) << "PhotoEvaluation: malformed message";
+  return e;
+}
+
+}  // namespace
+
+std::vector<PhotoEvaluation> SceneEvaluator::EvaluatePhotos(const std::vector<int>& photos,
+                                                            bool gradient, bool keep_render) const {
+  // Every process holds the same stored results, so all agree on what is missing.
+  std::vector<int> missing;
+  for (int photo : photos) {
+    const auto stored = stored_.find(photo);
+    if (keep_render || stored == stored_.end() || (gradient && stored->second.gradient_u.empty())) {
+      missing.push_back(photo);
+    }
+  }
+  const std::vector<std::vector<double>> messages = ProcessGroup::World().GatherItems(
+      static_cast<int>(missing.size()),
+      [&](int k) { return Pack(EvaluatePhoto(missing[k], gradient, keep_render)); });
+  std::map<int, PhotoEvaluation> fresh;
+  for (size_t k = 0; k < missing.size(); ++k) {
+    PhotoEvaluation e = Unpack(messages[k]);
+    if (gradient) e.gradient_u = ChainToUnconstrained(e.gradient_physical, u_, layout_);
+    fresh[missing[k]] = std::move(e);
+  }
+  std::vector<PhotoEvaluation> out;
+  for (int photo : photos) {
+    const auto f = fresh.find(photo);
+    out.push_back(f != fresh.end() ? f->second : EvaluatePhoto(photo, gradient));
+  }
+  if (!keep_render) {
+    for (auto& [photo, e] : fresh) stored_[photo] = std::move(e);
+  }
+  return out;
 }
 
 }  // namespace ivory

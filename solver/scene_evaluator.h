@@ -6,6 +6,7 @@
 #define IVORY_SOLVER_SCENE_EVALUATOR_H_
 
 #include <array>
+#include <map>
 #include <memory>
 #include <mutex>
 #include <vector>
@@ -58,31 +59,46 @@ class SceneEvaluator {
   const VolumePathTracer& tracer() const { return *tracer_; }  // at the current parameters
   int num_photos() const { return static_cast<int>(scene_->images.size()); }
   const SceneEvaluatorOptions& options() const { return options_; }
-  void set_dentin_interface_term(bool on) { options_.dentin_interface_term = on; }
+  void set_dentin_interface_term(bool on);
 
   // M: valid pixel-channels of the given photos (the normaliser of ρ).
   double CountValid(const std::vector<int>& photos) const;
-  void set_normaliser(double m) { normaliser_ = m; }
+  void set_normaliser(double m);
   double normaliser() const { return normaliser_; }
   // Seed of the image pass (the gradient pass uses an independent stream of the same seed).
-  void set_seed(uint64_t seed) { options_.render.seed = seed; }
-  void set_spp(int spp) { options_.render.spp = spp; }
+  void set_seed(uint64_t seed);
+  void set_spp(int spp);
 
   // Current unconstrained variables, and setting them (the scene's media and surfaces follow;
   // dentin meshes are deformed and refit only when their weights change). Not thread-safe.
   std::vector<double> Unconstrained() const;
   void SetUnconstrained(const double* u);
 
-  // ρ_i at the current parameters; with `gradient`, also ∂ρ_i/∂u.
+  // ρ_i at the current parameters; with `gradient`, also ∂ρ_i/∂u. A photo that EvaluatePhotos
+  // evaluated at the current parameters, seed and settings is not rendered again: its stored
+  // result is returned (not with keep_render).
   PhotoEvaluation EvaluatePhoto(int photo, bool gradient, bool keep_render = false) const;
 
+  // Collective over ProcessGroup::World(): EvaluatePhoto of every photo of `photos`, each
+  // rendered by one process (the owner of its position in the list) and the results exchanged,
+  // so that every process returns all of them, bit for bit what one process computes. Without
+  // keep_render the results are also stored for EvaluatePhoto (the cost functions that Ceres
+  // calls after PrepareForEvaluation), and photos already stored are not rendered again.
+  std::vector<PhotoEvaluation> EvaluatePhotos(const std::vector<int>& photos, bool gradient,
+                                              bool keep_render = false) const;
+
  private:
+  void ForgetEvaluations() const { stored_.clear(); }
+
   SceneEvaluatorOptions options_;
   std::unique_ptr<Scene> scene_;  // stable address: the tracer refers to it
   ParameterLayout layout_;
   std::unique_ptr<VolumePathTracer> tracer_;
   std::vector<double> u_;
   double normaliser_ = 1;
+  // EvaluatePhotos' results at the current state (photo index -> evaluation); cleared whenever
+  // anything the loss depends on changes.
+  mutable std::map<int, PhotoEvaluation> stored_;
 };
 
 }  // namespace ivory

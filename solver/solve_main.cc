@@ -3,13 +3,16 @@
 #include <glog/logging.h>
 #include <sys/stat.h>
 
+#include <algorithm>
 #include <cmath>
 #include <cstdio>
 #include <ctime>
 #include <filesystem>
+#include <functional>
 #include <memory>
 #include <sstream>
 #include <string>
+#include <thread>
 #include <vector>
 
 #include "data/downsample.h"
@@ -18,6 +21,7 @@
 #include "data/scene_parameters.h"
 #include "render/progress_bar.h"
 #include "solver/convergence_plot.h"
+#include "solver/distributed.h"
 #include "solver/fit_report.h"
 #include "solver/fit_session.h"
 #include "solver/grid_search_init.h"
@@ -40,7 +44,9 @@ DEFINE_int32(spp, 0,
              "only as good as each gradient; 8 for the others).");
 DEFINE_int32(gradient_spp, 0, "Samples per pixel of the gradient pass (0: --spp).");
 DEFINE_uint64(seed, 0, "Base random seed (0: the scene's render.seed).");
-DEFINE_int32(threads, 0, "Render threads (0: every core). Results do not depend on it.");
+DEFINE_int32(threads, 0,
+             "Render threads per process (0: every core; under mpirun, the machine's cores "
+             "divided by the processes on it). Results do not depend on it.");
 DEFINE_int32(max_depth, -1, "Scattering vertices per path (-1: the scene's render.max_depth).");
 DEFINE_string(holdout, "",
               "Photos left out of the fit and reported as held-out error: comma-separated "
@@ -133,9 +139,20 @@ constexpr int kExitInterrupted = 130;
 std::vector<std::string> g_command_line;
 std::time_t g_start_time = 0;
 
+// Under mpirun every process meets the same bad input and exits with the same code; the
+// first one says why.
 int Fail(int code, const std::string& message) {
-  std::fprintf(stderr, "ivory_solve: %s\n", message.c_str());
+  if (ProcessGroup::World().root()) std::fprintf(stderr, "ivory_solve: %s\n", message.c_str());
   return code;
+}
+
+// Every process holds the same results: `write` runs on the first one only. False on every
+// process when it failed there.
+bool RootWrites(const std::function<bool(std::string*)>& write, std::string* error) {
+  const ProcessGroup& group = ProcessGroup::World();
+  if (group.RootsValue(!group.root() || write(error))) return true;
+  if (!group.root()) *error = "rank 0 could not write its output";
+  return false;
 }
 
 bool ParseHoldout(const Scene& scene, const std::string& spec, std::vector<bool>* held,
@@ -183,8 +200,9 @@ int DumpGradient(SceneEvaluator* evaluator, const Scene& scene) {
   const ParameterLayout& layout = evaluator->layout();
   double loss = 0;
   std::vector<double> gradient(layout.size(), 0.0);
-  for (int i = 0; i < evaluator->num_photos(); ++i) {
-    const PhotoEvaluation e = evaluator->EvaluatePhoto(i, true);
+  std::vector<int> photos(evaluator->num_photos());
+  for (int i = 0; i < evaluator->num_photos(); ++i) photos[i] = i;
+  for (const PhotoEvaluation& e : evaluator->EvaluatePhotos(photos, true)) {
     loss += e.loss;
     for (int k = 0; k < layout.size(); ++k) gradient[k] += e.gradient_physical[k];
   }
@@ -192,7 +210,13 @@ int DumpGradient(SceneEvaluator* evaluator, const Scene& scene) {
   out["loss"] = loss;
   out["gradient"] = NestedParameterJson(scene, layout, gradient);
   std::string error;
-  if (!WriteFileAtomic(FLAGS_dump_gradient, out.dump(2) + "\n", &error)) return Fail(1, error);
+  if (!RootWrites(
+          [&](std::string* e) {
+            return WriteFileAtomic(FLAGS_dump_gradient, out.dump(2) + "\n", e);
+          },
+          &error)) {
+    return Fail(1, error);
+  }
   std::printf("loss %.10g; gradient written to %s\n", loss, FLAGS_dump_gradient.c_str());
   return 0;
 }
@@ -248,7 +272,13 @@ int StandardErrors(const Scene& working, const std::vector<int>& training,
                 cov.names[cov.most_correlated[i]].c_str(), cov.information_z[i]);
   }
   const nlohmann::json doc = StandardErrorsJson(cov, options, training.size());
-  if (!WriteFileAtomic(FLAGS_standard_errors, doc.dump(2) + "\n", &error)) return Fail(1, error);
+  if (!RootWrites(
+          [&](std::string* e) {
+            return WriteFileAtomic(FLAGS_standard_errors, doc.dump(2) + "\n", e);
+          },
+          &error)) {
+    return Fail(1, error);
+  }
   std::printf("standard errors of %zu parameters from %zu photos (%.1f s) written to %s\n",
               cov.parameters.size(), training.size(), cov.seconds, FLAGS_standard_errors.c_str());
   return 0;
@@ -300,7 +330,11 @@ bool ReportStandardErrors(const Scene& fitted, const std::vector<int>& training,
                 training.size(), options.photo_spp, options.jacobian_spp, cov.seconds);
   inputs->standard_error_note = note;
   const nlohmann::json doc = StandardErrorsJson(cov, options, training.size());
-  return WriteFileAtomic(FLAGS_out + "/standard_errors.json", doc.dump(2) + "\n", error);
+  return RootWrites(
+      [&](std::string* e) {
+        return WriteFileAtomic(FLAGS_out + "/standard_errors.json", doc.dump(2) + "\n", e);
+      },
+      error);
 }
 
 int Main() {
@@ -450,10 +484,11 @@ int Main() {
   bool interrupted = false;
   if (!session.Run(&interrupted, &error)) return Fail(1, error);
   if (interrupted) {
-    std::fprintf(stderr,
-                 "ivory_solve: stopped; %s/fit.json and solver_state.json hold the last "
-                 "iterate (continue with --resume)\n",
-                 FLAGS_out.c_str());
+    if (ProcessGroup::World().root())
+      std::fprintf(stderr,
+                   "ivory_solve: stopped; %s/fit.json and solver_state.json hold the last "
+                   "iterate (continue with --resume)\n",
+                   FLAGS_out.c_str());
     return kExitInterrupted;
   }
 
@@ -466,8 +501,12 @@ int Main() {
     series.train_loss.push_back(r.train_loss);
     series.holdout_loss.push_back(r.holdout_loss);
   }
-  if (!WriteConvergencePlot(FLAGS_out + "/convergence.png", {series}, &error) ||
-      !WriteConvergencePlotSvg(FLAGS_out + "/convergence.svg", {series}, &error)) {
+  if (!RootWrites(
+          [&](std::string* e) {
+            return WriteConvergencePlot(FLAGS_out + "/convergence.png", {series}, e) &&
+                   WriteConvergencePlotSvg(FLAGS_out + "/convergence.svg", {series}, e);
+          },
+          &error)) {
     return Fail(1, error);
   }
   HtmlReportInputs report;
@@ -481,17 +520,28 @@ int Main() {
     report.photos.push_back(photo);
   }
   if (FLAGS_compare) {
-    if (!MakeDirectories(FLAGS_out + "/compare", &error)) return Fail(1, error);
+    if (!RootWrites([&](std::string* e) { return MakeDirectories(FLAGS_out + "/compare", e); },
+                    &error)) {
+      return Fail(1, error);
+    }
     // The comparison renders use more samples than the fit, so that what differs is the fit.
     evaluator.set_spp(compare_spp);
     const int width = working.cameras[0].width;
     const int upscale =
         FLAGS_compare_upscale > 0 ? FLAGS_compare_upscale : std::max(1, 256 / std::max(1, width));
+    std::vector<int> photos(evaluator.num_photos());
+    for (int i = 0; i < evaluator.num_photos(); ++i) photos[i] = i;
+    const std::vector<PhotoEvaluation> renders = evaluator.EvaluatePhotos(photos, false, true);
     for (int i = 0; i < evaluator.num_photos(); ++i) {
       const Photo& p = evaluator.scene().images[i];
-      const PhotoEvaluation e = evaluator.EvaluatePhoto(i, false, true);
+      const PhotoEvaluation& e = renders[i];
       const std::string name = "compare/" + p.camera + "_" + p.light + ".png";
-      if (!WriteSideBySide(FLAGS_out + "/" + name, p.image, e.rendered, p.mask, upscale, &error)) {
+      if (!RootWrites(
+              [&](std::string* why) {
+                return WriteSideBySide(FLAGS_out + "/" + name, p.image, e.rendered, p.mask, upscale,
+                                       why);
+              },
+              &error)) {
         return Fail(1, error);
       }
       report.photos[i].image = name;
@@ -550,7 +600,11 @@ int Main() {
           "not computed: --report_standard_errors is off (the estimate costs about two "
           "--jacobian_spp Jacobian renders per fitted photo).";
     }
-    if (!WriteHtmlReport(FLAGS_out + "/report.html", report, &error)) return Fail(1, error);
+    if (!RootWrites(
+            [&](std::string* e) { return WriteHtmlReport(FLAGS_out + "/report.html", report, e); },
+            &error)) {
+      return Fail(1, error);
+    }
     also += ", report.html";
   }
   std::printf("wrote %s/fit.json, convergence.csv, convergence.png/.svg%s%s\n", FLAGS_out.c_str(),
@@ -568,14 +622,33 @@ int main(int argc, char** argv) {
       "              lbfgs|ncg|bfgs] [--iterations=N] [--spp=N]\n"
       "              [--holdout=camera:right,light:L05] [--resume]\n"
       "  ivory_solve --scene=capture/scene.json --iterations=0 --dump_gradient=grad.json\n"
+      "  mpirun -np N ivory_solve ...: the same flags and outputs (bit for bit), the photos'\n"
+      "              renders shared out over N processes (README, Distributed solve)\n"
       "Writes OUT/fit.json (the scene with the fitted parameters), OUT/convergence.csv and .png,\n"
       "OUT/compare/*.png, OUT/report.html (the run, photos, plot and parameters in one page; "
       "--report)\n"
       "and a table of initial / final (/ true) parameters on stdout.");
   ivory::g_start_time = std::time(nullptr);
   ivory::g_command_line.assign(argv, argv + argc);
+  const ivory::MpiSession mpi(&argc, &argv);
+  const ivory::ProcessGroup& group = ivory::ProcessGroup::World();
   gflags::ParseCommandLineFlags(&argc, &argv, true);
   FLAGS_logtostderr = true;
+  if (!group.root()) {
+    // Every process computes the same things; the first one reports them. The others keep
+    // stderr for errors and crashes.
+    FLAGS_progress = false;
+    FLAGS_minloglevel = google::GLOG_ERROR;
+    if (!std::freopen("/dev/null", "w", stdout)) std::perror("ivory_solve: /dev/null");
+  }
+  if (FLAGS_threads == 0 && group.local_size() > 1) {
+    const int cores = static_cast<int>(std::max(1u, std::thread::hardware_concurrency()));
+    FLAGS_threads = std::max(1, cores / group.local_size());
+  }
   google::InitGoogleLogging(argv[0]);
+  if (group.size() > 1) {
+    LOG(INFO) << "distributed solve: " << group.size() << " processes (" << group.local_size()
+              << " on this machine, " << FLAGS_threads << " render threads each)";
+  }
   return ivory::Main();
 }
