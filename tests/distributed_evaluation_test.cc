@@ -1,0 +1,111 @@
+// SceneEvaluator::EvaluatePhotos (what the processes of `mpirun ivory_solve` exchange, and what
+// Ceres' cost functions then read): its results are EvaluatePhoto's bit for bit, and a stored
+// result never outlives the state it was rendered at (a stale one would hand Ceres the loss of
+// another seed or point). In one process; tests/mpi_solve_test.sh runs several.
+#include <gtest/gtest.h>
+
+#include <cstring>
+#include <vector>
+
+#include "solver/distributed.h"
+#include "solver/scene_evaluator.h"
+#include "tests/test_scenes.h"
+
+namespace ivory {
+namespace {
+
+Scene TwoPhotoScene() {
+  Scene scene = testing::LitSphereToothScene(2);
+  PointLight second = scene.lights[0];
+  second.name = "L2";
+  second.position = {-25, 20, 70};
+  scene.lights.push_back(second);
+  for (int l = 0; l < 2; ++l) {
+    Photo photo;
+    photo.camera = "c";
+    photo.light = scene.lights[l].name;
+    photo.camera_index = 0;
+    photo.light_index = l;
+    photo.image = Image(scene.cameras[0].width, scene.cameras[0].height, 3);
+    for (float& v : photo.image.pixels) v = 0.05f;
+    scene.images.push_back(photo);
+  }
+  return scene;
+}
+
+SceneEvaluatorOptions Options() {
+  SceneEvaluatorOptions o;
+  o.render.spp = 2;
+  o.render.seed = 5;
+  o.render.threads = 2;
+  return o;
+}
+
+bool SameBits(double a, double b) { return std::memcmp(&a, &b, sizeof(double)) == 0; }
+
+void ExpectSame(const PhotoEvaluation& a, const PhotoEvaluation& b, bool gradient) {
+  EXPECT_TRUE(SameBits(a.loss, b.loss)) << a.loss << " vs " << b.loss;
+  for (int k = 0; k < kLossBatches; ++k) EXPECT_TRUE(SameBits(a.batch_loss[k], b.batch_loss[k]));
+  if (!gradient) return;
+  ASSERT_EQ(a.gradient_u.size(), b.gradient_u.size());
+  ASSERT_FALSE(a.gradient_u.empty());
+  for (size_t i = 0; i < a.gradient_u.size(); ++i) {
+    EXPECT_TRUE(SameBits(a.gradient_u[i], b.gradient_u[i])) << i;
+    EXPECT_TRUE(SameBits(a.gradient_physical[i], b.gradient_physical[i])) << i;
+  }
+}
+
+TEST(DistributedEvaluationTest, ResultsAreEvaluatePhotosBitForBit) {
+  ASSERT_EQ(ProcessGroup::World().size(), 1);
+  SceneEvaluator stored(TwoPhotoScene(), Options());
+  const SceneEvaluator fresh(TwoPhotoScene(), Options());
+  const std::vector<PhotoEvaluation> all = stored.EvaluatePhotos({0, 1}, true);
+  ASSERT_EQ(all.size(), 2u);
+  for (int i = 0; i < 2; ++i) {
+    const PhotoEvaluation direct = fresh.EvaluatePhoto(i, true);
+    ExpectSame(all[i], direct, true);
+    ExpectSame(stored.EvaluatePhoto(i, true), direct, true);  // the stored result
+  }
+  EXPECT_NE(all[0].loss, all[1].loss);  // two different photos, not one result twice
+  // Renders travel too (the comparison images).
+  const std::vector<PhotoEvaluation> renders = stored.EvaluatePhotos({1}, false, true);
+  const std::vector<Rgb> direct = fresh.EvaluatePhoto(1, false, true).rendered;
+  ASSERT_EQ(renders[0].rendered.size(), direct.size());
+  for (size_t p = 0; p < direct.size(); ++p) {
+    for (int c = 0; c < 3; ++c) EXPECT_TRUE(SameBits(renders[0].rendered[p][c], direct[p][c]));
+  }
+}
+
+TEST(DistributedEvaluationTest, StoredResultsFollowTheState) {
+  SceneEvaluator stored(TwoPhotoScene(), Options());
+  SceneEvaluator fresh(TwoPhotoScene(), Options());
+  const double before = stored.EvaluatePhotos({0, 1}, false)[0].loss;
+
+  // A loss-only result does not stand in for a gradient.
+  ExpectSame(stored.EvaluatePhoto(0, true), fresh.EvaluatePhoto(0, true), true);
+
+  stored.set_seed(6);
+  fresh.set_seed(6);
+  stored.EvaluatePhotos({0, 1}, false);
+  const PhotoEvaluation seeded = stored.EvaluatePhoto(0, false);
+  ExpectSame(seeded, fresh.EvaluatePhoto(0, false), false);
+  EXPECT_NE(seeded.loss, before);
+
+  std::vector<double> u = stored.Unconstrained();
+  u[0] += 0.3;
+  stored.SetUnconstrained(u.data());
+  fresh.SetUnconstrained(u.data());
+  ExpectSame(stored.EvaluatePhotos({0}, true)[0], fresh.EvaluatePhoto(0, true), true);
+  EXPECT_NE(stored.EvaluatePhoto(0, false).loss, seeded.loss);
+
+  stored.set_spp(3);
+  fresh.set_spp(3);
+  ExpectSame(stored.EvaluatePhoto(0, false), fresh.EvaluatePhoto(0, false), false);
+  stored.EvaluatePhotos({0}, false);
+  stored.set_normaliser(2 * stored.normaliser());
+  fresh.set_normaliser(2 * fresh.normaliser());
+  ExpectSame(stored.EvaluatePhoto(0, false), fresh.EvaluatePhoto(0, false), false);
+}
+
+}  // namespace
+}  // namespace ivory
