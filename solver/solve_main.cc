@@ -483,6 +483,14 @@ int Main() {
   FitSession session(scene, &evaluator, training, holdout, fopts);
   bool interrupted = false;
   if (!session.Run(&interrupted, &error)) return Fail(1, error);
+  const ProcessGroup& group = ProcessGroup::World();
+  if (group.size() > 1 && !session.rows().empty()) {
+    // What the first process received from the others (bench/mpi_scaling.sh reads this line).
+    const int iterations = std::max(1, session.rows().back().iteration);
+    LOG(INFO) << "distributed solve: received " << 8.0 * group.doubles_received() / iterations
+              << " bytes per iteration (" << evaluator.layout().size() << " parameters, "
+              << iterations << " iterations, " << group.size() << " processes)";
+  }
   if (interrupted) {
     if (ProcessGroup::World().root())
       std::fprintf(stderr,

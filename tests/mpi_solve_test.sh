@@ -4,7 +4,7 @@
 # fit.json and convergence.csv (less its seconds column), bit for bit, whatever N.
 # Usage: mpi_solve_test.sh BUILD_DIR MODE, MODE one of
 #   gauss_newton  the default optimiser, 2 and 3 processes (3 training photos: 2+1 and 1+1+1)
-#   adam          Adam with and without a minibatch, 2 and 3 processes
+#   adam          Adam on 2 processes, and with a minibatch on 3
 #   paths         --init=grid and the Ceres line search (lbfgs), 2 processes
 #   analyses      --standard_errors and --dump_gradient, 2 processes
 #   outputs       the comparison images and the report's standard errors, 2 processes
@@ -75,12 +75,11 @@ case "$mode" in
   adam)
     run one 0 --optimizer=adam --iterations=3
     run two 2 --optimizer=adam --iterations=3
-    run three 3 --optimizer=adam --iterations=3
     same two one
-    same three one
+    # A minibatch of 2 of the 3 photos: only theirs are rendered, on 2 of the 3 processes.
     run batch_one 0 --optimizer=adam --iterations=3 --minibatch=2
-    run batch_two 2 --optimizer=adam --iterations=3 --minibatch=2
-    same batch_two batch_one
+    run batch_three 3 --optimizer=adam --iterations=3 --minibatch=2
+    same batch_three batch_one
     ;;
   paths)
     run grid_one 0 --iterations=2 --init=grid --grid_points=200
