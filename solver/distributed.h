@@ -58,7 +58,7 @@ class MpiSession {
   MpiSession& operator=(const MpiSession&) = delete;
 
  private:
-  bool started_ = false;
+  [[maybe_unused]] bool started_ = false;  // unused without MPI
 };
 
 // Whether this build can run distributed (IVORY_MPI).

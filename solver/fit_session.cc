@@ -34,9 +34,9 @@ constexpr char kDistributedStopMessage[] =
     "ivory_solve: stop requested (SIGINT/SIGTERM); if another process of the job died, the job "
     "ends now: the last checkpoint in --out is intact, continue with --resume\n";
 
-extern "C" void HandleStopSignal(int) {
+extern "C" void HandleStopSignal(int signal) {
   g_stop_requested.store(true);
-  if (g_say_why_stopped) {
+  if (g_say_why_stopped && signal != SIGUSR1) {
     // write(2) is async-signal-safe.
     if (write(STDERR_FILENO, kDistributedStopMessage, sizeof(kDistributedStopMessage) - 1) < 0) {
     }
@@ -56,6 +56,9 @@ void InstallStopHandlers() {
   g_say_why_stopped = group.size() > 1 && group.root();
   std::signal(SIGINT, HandleStopSignal);
   std::signal(SIGTERM, HandleStopSignal);
+  // mpirun kills the job on SIGINT/SIGTERM but forwards SIGUSR1 to every process: the way to
+  // stop a distributed solve at a checkpoint.
+  std::signal(SIGUSR1, HandleStopSignal);
 }
 
 FitSession::FitSession(const Scene& original, SceneEvaluator* evaluator, std::vector<int> training,

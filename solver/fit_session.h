@@ -1,5 +1,8 @@
 // A whole fit: the stage schedule (paper Fig. 9), Adam or Ceres line search on one
-// PhotoProblem, the shared convergence log, checkpoints, resume, and SIGINT/SIGTERM.
+// PhotoProblem, the shared convergence log, checkpoints, resume, and SIGINT/SIGTERM. Under
+// mpirun every process runs the same session (the photos' renders shared out by
+// SceneEvaluator::EvaluatePhotos); the first process writes the checkpoints, and a stop is
+// agreed by all.
 #ifndef IVORY_SOLVER_FIT_SESSION_H_
 #define IVORY_SOLVER_FIT_SESSION_H_
 
@@ -84,7 +87,7 @@ struct FitOptions {
   bool IsValid(std::string* error) const;
 };
 
-// Set by the SIGINT/SIGTERM handler that InstallStopHandlers() installs; the session
+// Set by the SIGINT/SIGTERM/SIGUSR1 handler that InstallStopHandlers() installs; the session
 // checkpoints and returns at the end of the current iteration.
 extern std::atomic<bool> g_stop_requested;
 void InstallStopHandlers();

@@ -98,8 +98,9 @@ TwoLobePhase GridSearchPhase(const Rgb& g);
 // noisy values); the photos' own noise sets its floor. Gums, diffuse objects
 // and surfaces keep their parameters. Valid pixels: mask nonzero (all pixels without a mask).
 // `scene` must have cameras, lights, teeth, meshes and photos loaded at their cameras'
-// resolution. Deterministic for a seed, whatever the thread count. False with *error when the
-// scene or the options cannot be searched.
+// resolution. Deterministic for a seed, whatever the thread count and the number of processes
+// (collective over ProcessGroup::World(): the grid's renders are shared out). False with
+// *error when the scene or the options cannot be searched.
 bool GridSearchInitialization(const Scene& scene, const GridSearchOptions& options,
                               GridSearchResult* result, std::string* error);
 

@@ -62,7 +62,8 @@ struct ParameterCovariance {
 // `scene`: at the parameters to analyse (the truth, for a synthetic capture), photos and masks
 // loaded, already at the fitted resolution. `photos`: indices of the fitted photos. `free`: one
 // flag per layout scalar (PhotoProblem::FreeMask). False with *error when nothing is free or
-// the photos see none of the free parameters.
+// the photos see none of the free parameters. Collective over ProcessGroup::World() (the
+// photos' renders are shared out; the result does not depend on the number of processes).
 bool EstimateParameterCovariance(const Scene& scene, const std::vector<int>& photos,
                                  const std::vector<bool>& free,
                                  const ParameterCovarianceOptions& options,

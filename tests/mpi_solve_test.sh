@@ -11,6 +11,8 @@
 #   resume        3 iterations on 2 processes, resumed to 6 on 3: the straight single run's bits
 #   kill          one process killed (SIGKILL) after a checkpoint ends the job with a message;
 #                 `ivory_solve --resume` without MPI then completes with the straight run's bits
+#   stop          SIGUSR1 to mpirun (forwarded to every process) stops the job at one checkpoint,
+#                 exit 130; resumed on 3 processes it ends with the straight run's bits
 #   bad_input     bad flags and a bad scene: exit 2 on every process, one message
 # Exit 77 (skipped) when mpirun is not installed.
 set -euo pipefail
@@ -153,6 +155,29 @@ case "$mode" in
     [ "${done_iterations:-20}" -lt 20 ] || fail "the job finished before the kill"
     run killed 0 "${slow[@]}" --resume
     same killed straight
+    ;;
+  stop)
+    slow=(--spp=8 --iterations=20 --average_tail=0)
+    run straight 0 "${slow[@]}"
+    mpi 2 "$solve" "${common[@]}" "${slow[@]}" --out="$work/stopped" > "$work/stopped.log" 2>&1 &
+    launcher=$!
+    for _ in $(seq 600); do
+      [ -f "$work/stopped/solver_state.json" ] && break
+      sleep 0.02
+    done
+    [ -f "$work/stopped/solver_state.json" ] || fail "no checkpoint within 12 s"
+    for pid in $(pgrep -x mpirun || true); do
+      tr '\0' ' ' < "/proc/$pid/cmdline" | grep -qF -- "--out=$work/stopped" && kill -USR1 "$pid"
+    done
+    status=0
+    wait "$launcher" || status=$?
+    [ "$status" -eq 130 ] || { cat "$work/stopped.log" >&2; fail "exit $status, not 130"; }
+    grep -q "continue with --resume" "$work/stopped.log" || fail "no word on how to continue"
+    stopped_at="$(grep -o '"stage_iteration": [0-9]*' "$work/stopped/solver_state.json" |
+      grep -o '[0-9]*$')"
+    [ "${stopped_at:-20}" -lt 20 ] || fail "the job finished before the stop request"
+    run stopped 3 "${slow[@]}" --resume
+    same stopped straight
     ;;
   bad_input)
     # Every process records its own exit status; each case: arguments, then a word the one
