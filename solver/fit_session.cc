@@ -37,9 +37,9 @@ constexpr char kDistributedStopMessage[] =
 extern "C" void HandleStopSignal(int signal) {
   g_stop_requested.store(true);
   if (g_say_why_stopped && signal != SIGUSR1) {
-    // write(2) is async-signal-safe.
-    if (write(STDERR_FILENO, kDistributedStopMessage, sizeof(kDistributedStopMessage) - 1) < 0) {
-    }
+    // write(2) is async-signal-safe; nothing to do if it fails.
+    [[maybe_unused]] const ssize_t written =
+        write(STDERR_FILENO, kDistributedStopMessage, sizeof(kDistributedStopMessage) - 1);
   }
 }
 
