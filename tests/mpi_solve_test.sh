@@ -51,7 +51,9 @@ run() {
   shift 2
   local cmd=("$solve" "${common[@]}" --out="$work/$name" "$@")
   if [ "$n" -gt 0 ]; then cmd=(mpi "$n" "${cmd[@]}"); fi
-  "${cmd[@]}" > "$work/$name.log" 2>&1 || { cat "$work/$name.log" >&2; fail "$name: exit $?"; }
+  local status=0
+  "${cmd[@]}" > "$work/$name.log" 2>&1 || status=$?
+  [ "$status" -eq 0 ] || { cat "$work/$name.log" >&2; fail "$name: exit $status"; }
 }
 # same A B: A's and B's fit.json equal, and their convergence.csv but for the seconds.
 same() {
@@ -166,7 +168,7 @@ case "$mode" in
       sleep 0.02
     done
     [ -f "$work/stopped/solver_state.json" ] || fail "no checkpoint within 12 s"
-    for pid in $(pgrep -x mpirun || true); do
+    for pid in $(pgrep -x 'mpirun|mpiexec|orterun' || true); do
       tr '\0' ' ' < "/proc/$pid/cmdline" | grep -qF -- "--out=$work/stopped" && kill -USR1 "$pid"
     done
     status=0
