@@ -16,6 +16,7 @@ packages=(
   libopencv-core-dev  # prepare/camera_import: cv::FileStorage reads OpenCV calibration files
   fonts-dejavu-core  # the fonts Cairo and OpenImageIO's render_text draw with
   chromium  # tests/report_browser_test.sh: report.html loaded in a real browser
+  libopenmpi-dev openmpi-bin  # solver/distributed: mpirun -np N ivory_solve (tests/mpi_solve_test.sh)
 )
 
 missing=()
