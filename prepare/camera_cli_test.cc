@@ -17,13 +17,6 @@ namespace {
 
 const std::string kPrepare = std::string(IVORY_BINARY_DIR) + "/prepare/ivory_prepare";
 
-std::string Slurp(const std::string& path) {
-  std::ifstream in(path);
-  std::stringstream ss;
-  ss << in.rdbuf();
-  return ss.str();
-}
-
 std::string Matrix(const char* name, int rows, int cols, const std::string& data) {
   return std::string(name) + ": !!opencv-matrix\n   rows: " + std::to_string(rows) +
          "\n   cols: " + std::to_string(cols) + "\n   dt: d\n   data: [ " + data + " ]\n";

@@ -23,13 +23,6 @@ using namespace test_solids;
 
 const std::string kPrepare = std::string(IVORY_BINARY_DIR) + "/prepare/ivory_prepare";
 
-std::string Slurp(const std::string& path) {
-  std::ifstream in(path);
-  std::stringstream ss;
-  ss << in.rdbuf();
-  return ss.str();
-}
-
 TriangleMesh Scaled(TriangleMesh m, double s) {
   for (Eigen::Vector3d& p : m.positions) p *= s;
   return m;

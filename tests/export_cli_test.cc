@@ -19,13 +19,6 @@ const std::string kExport = kBin + "/data/ivory_export";
 const std::string kSynth = kBin + "/data/ivory_synth";
 
 
-std::string Slurp(const std::string& path) {
-  std::ifstream in(path);
-  std::stringstream ss;
-  ss << in.rdbuf();
-  return ss.str();
-}
-
 class ExportCliTest : public ::testing::Test {
  protected:
   void SetUp() override {
