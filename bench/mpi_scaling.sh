@@ -30,6 +30,11 @@ iterations=5
 "$build/solver/ivory_solve" --scene="$work/incisor/scene.json" --out="$work/one" \
   --iterations=$iterations --threads="$cores" "${solve_args[@]}" > "$work/one.log" 2>&1
 one="$(per_iteration "$work/one/convergence.csv")"
+# The scaling of the processes themselves (issue 20's goal: 2 processes >= 1.8x one), against
+# one process of one thread.
+"$build/solver/ivory_solve" --scene="$work/incisor/scene.json" --out="$work/single" \
+  --iterations=$iterations --threads=1 "${solve_args[@]}" > "$work/single.log" 2>&1
+single="$(per_iteration "$work/single/convergence.csv")"
 mpirun --oversubscribe -np "$cores" "$build/solver/ivory_solve" \
   --scene="$work/incisor/scene.json" --out="$work/many" --iterations=$iterations \
   "${solve_args[@]}" > "$work/many.log" 2>&1
@@ -38,6 +43,8 @@ cmp -s "$work/one/fit.json" "$work/many/fit.json" && same=yes || same=NO
 echo "incisor, 4 photos 64x48, spp 4, max_depth 8: 1 process x $cores threads $one s/it;" \
   "$cores processes x 1 thread $many s/it; speed-up $(awk "BEGIN{printf \"%.2f\", $one/$many}");" \
   "fit.json identical: $same"
+echo "incisor: 1 process x 1 thread $single s/it; $cores processes x 1 thread: speed-up" \
+  "$(awk "BEGIN{printf \"%.2f\", $single/$many}") over one process of one thread"
 grep -o "received .*" "$work/many.log" | sed 's/^/incisor: /'
 
 # ---- Communication against the parameter count: the 14-tooth jaw, small photos.
