@@ -14,3 +14,7 @@ target_link_libraries(ivory_prepare_main PRIVATE ivory_prepare gflags glog::glog
 # Tests that render their own photos (issue 18): the renderer for them only, not the program.
 target_link_libraries(highlight_mask_test PRIVATE ivory_render)
 target_link_libraries(light_calibration_test PRIVATE ivory_render)
+# A synthetic capture written out as a real rig gives it, and the prepared photos compared with
+# the synthetic ones (issue 18; scripts/real_capture_demo.sh).
+add_executable(ivory_real_capture real_capture_main.cc)
+target_link_libraries(ivory_real_capture PRIVATE ivory_prepare gflags)

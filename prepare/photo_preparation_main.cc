@@ -23,7 +23,8 @@ DEFINE_string(photos, "",
               "Photos to prepare, comma-separated: any format OpenImageIO reads (8/16-bit PNG, "
               "TIFF, JPEG decoded by their oiio:ColorSpace, untagged as sRGB; EXR/HDR linear; "
               "camera raw through LibRaw, linear). Writes STEM_linear.exr and STEM_valid.png "
-              "(0 where a channel is saturated) beside each, or into --out.");
+              "(0 where a channel is saturated) beside each, or into --out. With --assemble: the "
+              "scene's photos, named CAMERA_LIGHT[_linear].EXT.");
 DEFINE_string(color_space, "",
               "--photos: decode every photo and the black frame as this colour space (sRGB, "
               "linear, GammaX.Y) instead of the file's oiio:ColorSpace (TIFFs carry none: a raw "
@@ -42,7 +43,8 @@ DEFINE_bool(highlights, false,
             "(the photo, highlights magenta).");
 DEFINE_string(masks, "",
               "--highlights: the user's masks, comma-separated, one per photo or one for all "
-              "(valid where the first channel is nonzero).");
+              "(valid where the first channel is nonzero). With --assemble: masks named CAMERA "
+              "or CAMERA_LIGHT[_valid|_mask], ANDed per photo.");
 DEFINE_double(highlight_threshold, 0.25,
               "--highlights: a pixel is a highlight where its specular share (S - k|UV|)/S "
               "exceeds this.");
@@ -65,7 +67,8 @@ DEFINE_string(reference_plane, "",
 DEFINE_string(reference_albedo, "", "--light_positions: the reference's Lambertian albedo r,g,b.");
 DEFINE_string(reference_mask, "", "--light_positions: optional mask of the reference's pixels.");
 DEFINE_string(cameras, "",
-              "--light_positions: a scene.json or cameras.json whose cameras[] holds --camera.");
+              "--light_positions: a scene.json or cameras.json whose cameras[] holds --camera; "
+              "--assemble: the cameras.json.");
 DEFINE_string(camera, "", "--light_positions: the camera's name (default: the only camera).");
 
 namespace ivory {

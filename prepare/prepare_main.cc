@@ -17,6 +17,7 @@
 #include "prepare/camera_prepare.h"
 #include "prepare/dentin_modes.h"
 #include "prepare/photo_preparation_main.h"
+#include "prepare/scene_assembly.h"
 #include "prepare/tooth_from_scan.h"
 #include "prepare/tooth_from_solids.h"
 
@@ -76,6 +77,26 @@ DEFINE_string(photo_camera, "",
 DEFINE_string(calibration_dir, "",
               "--undistort_photos without an import: the folder an earlier run wrote "
               "cameras.json and distortion.json to (default: --out).");
+
+// The assembling command (issue 18 part 5; prepare/scene_assembly.h). --photos, --masks and
+// --cameras are photo_preparation_main.cc's flags, read here with their --assemble meaning.
+DEFINE_bool(assemble, false,
+            "Write --out/scene.json from --cameras, --lights, --teeth [--gums] [--diffuse] and "
+            "--photos [--masks] or --photo_pairs, validated by the scene loader with every mesh "
+            "and photo.");
+DEFINE_string(lights, "", "--assemble: a lights.json (or any JSON with lights[]).");
+DEFINE_string(teeth, "",
+              "--assemble: tooth.json files, comma-separated (one tooth object, or JSON with "
+              "teeth[], e.g. a scene.json); mesh paths relative to each file.");
+DEFINE_string(gums, "", "--assemble: JSON files with gums[], comma-separated.");
+DEFINE_string(diffuse, "", "--assemble: JSON files with diffuse[], comma-separated.");
+DEFINE_string(photo_pairs, "",
+              "--assemble: instead of matching --photos by name (CAMERA_LIGHT[_linear].EXT), "
+              "camera:light:file[:mask],... ");
+DEFINE_string(render_settings, "", "--assemble: a JSON whose \"render\" object is taken.");
+DECLARE_string(cameras);
+DECLARE_string(photos);
+DECLARE_string(masks);
 
 namespace ivory {
 namespace {
@@ -440,9 +461,16 @@ int main(int argc, char** argv) {
       "scan of the crown; or ivory_prepare --opencv_calibration=FILE[,FILE...] "
       "[--camera_name=NAME] | --colmap_model=DIR [--scale_to_mm=S] [--undistort_photos=FILES] "
       "--out=DIR: cameras (DIR/cameras.json) from OpenCV FileStorage YAML/XML/JSON or COLMAP "
-      "text models, and photos undistorted to their pinholes.");
+      "text models, and photos undistorted to their pinholes; or ivory_prepare --assemble "
+      "--cameras=cameras.json --lights=lights.json --teeth=tooth.json --photos=FILES "
+      "[--masks=FILES] --out=DIR: DIR/scene.json.");
   gflags::ParseCommandLineFlags(&argc, &argv, true);
   google::InitGoogleLogging(argv[0]);
+  if (FLAGS_assemble) {
+    return ivory::RunSceneAssembly({FLAGS_cameras, FLAGS_lights, FLAGS_teeth, FLAGS_gums,
+                                    FLAGS_diffuse, FLAGS_photos, FLAGS_masks, FLAGS_photo_pairs,
+                                    FLAGS_render_settings, FLAGS_out});
+  }
   // --photos / --light_positions: photo_preparation_main.cc (issue 18).
   if (ivory::PhotoPreparationRequested()) return ivory::PhotoPreparationMain();
   return ivory::Main();
