@@ -18,3 +18,4 @@ target_link_libraries(light_calibration_test PRIVATE ivory_render)
 # the synthetic ones (issue 18; scripts/real_capture_demo.sh).
 add_executable(ivory_real_capture real_capture_main.cc)
 target_link_libraries(ivory_real_capture PRIVATE ivory_prepare gflags)
+add_dependencies(scene_assembly_test ivory_prepare_main)  # it runs the program

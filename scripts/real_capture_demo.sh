@@ -22,7 +22,7 @@ out=${REAL_DIR:-real-capture-out}
 iterations=${REAL_ITERATIONS:-4}
 # The camera's errors: exposure, white-balance gains, dark level (8-bit code).
 camera_errors="--exposure=0.8 --white_balance=1.12,1,0.86 --black_level=3"
-rm -rf "$out"
+rm -rf "$out/synth" "$out/real" "$out/fit" "$out/fit_synth"  # a fresh run, nothing else removed
 mkdir -p "$out"
 start_time=$(date +%s)
 
