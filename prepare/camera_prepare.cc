@@ -1,7 +1,5 @@
 #include "prepare/camera_prepare.h"
 
-#include <glob.h>
-
 #include <cmath>
 #include <cstdio>
 #include <filesystem>
@@ -10,6 +8,7 @@
 #include "data/file_util.h"
 #include "data/image.h"
 #include "prepare/camera_import.h"
+#include "prepare/file_list.h"
 #include "prepare/undistort.h"
 
 namespace ivory {
@@ -18,41 +17,6 @@ namespace {
 int Fail(const std::string& message, int code = 2) {
   std::fprintf(stderr, "ivory_prepare: %s\n", message.c_str());
   return code;
-}
-
-std::vector<std::string> SplitList(const std::string& list) {
-  std::vector<std::string> out;
-  size_t start = 0;
-  while (start <= list.size()) {
-    const size_t comma = list.find(',', start);
-    const std::string item = list.substr(start, comma == std::string::npos ? comma : comma - start);
-    if (!item.empty()) out.push_back(item);
-    if (comma == std::string::npos) break;
-    start = comma + 1;
-  }
-  return out;
-}
-
-// Each item as is, or, when it holds a wildcard, the files it matches (sorted).
-bool ExpandList(const std::string& flag, const std::string& list, std::vector<std::string>* out,
-                std::string* error) {
-  out->clear();
-  for (const std::string& item : SplitList(list)) {
-    if (item.find_first_of("*?[") == std::string::npos) {
-      out->push_back(item);
-      continue;
-    }
-    glob_t g;
-    const int rc = glob(item.c_str(), 0, nullptr, &g);
-    if (rc != 0) {
-      globfree(&g);
-      *error = "--" + flag + "=" + list + ": pattern " + item + " matches no file";
-      return false;
-    }
-    for (size_t i = 0; i < g.gl_pathc; ++i) out->push_back(g.gl_pathv[i]);
-    globfree(&g);
-  }
-  return true;
 }
 
 std::string Stem(const std::string& path) { return std::filesystem::path(path).stem().string(); }
@@ -188,8 +152,8 @@ int RunCameraPreparation(const CameraPrepareOptions& o) {
   std::vector<PhotoJob> jobs;
   if (!o.undistort_photos.empty()) {
     std::vector<std::string> photos, masks;
-    if (!ExpandList("undistort_photos", o.undistort_photos, &photos, &error) ||
-        !ExpandList("undistort_masks", o.undistort_masks, &masks, &error)) {
+    if (!ExpandFileList("undistort_photos", o.undistort_photos, &photos, &error) ||
+        !ExpandFileList("undistort_masks", o.undistort_masks, &masks, &error)) {
       return Fail(error);
     }
     if (photos.empty()) return Fail("--undistort_photos=" + o.undistort_photos + ": no photo");

@@ -1,7 +1,5 @@
 #include "prepare/scene_assembly.h"
 
-#include <glob.h>
-
 #include <algorithm>
 #include <cstdio>
 #include <filesystem>
@@ -11,6 +9,7 @@
 #include "data/file_util.h"
 #include "data/image.h"
 #include "data/json_reader.h"
+#include "prepare/file_list.h"
 
 namespace ivory {
 namespace {
@@ -377,41 +376,6 @@ bool AssembleScene(const SceneAssemblyOptions& o, SceneAssemblyReport* report, s
   return true;
 }
 
-namespace {
-
-std::vector<std::string> Split(const std::string& list) {
-  std::vector<std::string> out;
-  std::stringstream ss(list);
-  std::string item;
-  while (std::getline(ss, item, ',')) {
-    if (!item.empty()) out.push_back(item);
-  }
-  return out;
-}
-
-// Each item as is, or, when it holds a wildcard, the files it matches (sorted).
-bool ExpandFiles(const std::string& flag, const std::string& list, std::vector<std::string>* out,
-                 std::string* error) {
-  for (const std::string& item : Split(list)) {
-    if (item.find_first_of("*?[") == std::string::npos) {
-      out->push_back(item);
-      continue;
-    }
-    glob_t g;
-    const int rc = glob(item.c_str(), 0, nullptr, &g);
-    if (rc != 0) {
-      globfree(&g);
-      *error = "--" + flag + "=" + list + ": pattern " + item + " matches no file";
-      return false;
-    }
-    for (size_t i = 0; i < g.gl_pathc; ++i) out->push_back(g.gl_pathv[i]);
-    globfree(&g);
-  }
-  return true;
-}
-
-}  // namespace
-
 int RunSceneAssembly(const SceneAssemblyFlags& f) {
   SceneAssemblyOptions o;
   std::string error;
@@ -419,12 +383,12 @@ int RunSceneAssembly(const SceneAssemblyFlags& f) {
   o.lights = f.lights;
   o.render = f.render;
   o.out_dir = f.out;
-  o.photo_pairs = Split(f.photo_pairs);
-  if (!ExpandFiles("teeth", f.teeth, &o.teeth, &error) ||
-      !ExpandFiles("gums", f.gums, &o.gums, &error) ||
-      !ExpandFiles("diffuse", f.diffuse, &o.diffuse, &error) ||
-      !ExpandFiles("photos", f.photos, &o.photos, &error) ||
-      !ExpandFiles("masks", f.masks, &o.masks, &error)) {
+  o.photo_pairs = SplitList(f.photo_pairs);
+  if (!ExpandFileList("teeth", f.teeth, &o.teeth, &error) ||
+      !ExpandFileList("gums", f.gums, &o.gums, &error) ||
+      !ExpandFileList("diffuse", f.diffuse, &o.diffuse, &error) ||
+      !ExpandFileList("photos", f.photos, &o.photos, &error) ||
+      !ExpandFileList("masks", f.masks, &o.masks, &error)) {
     std::fprintf(stderr, "ivory_prepare: %s\n", error.c_str());
     return 2;
   }
