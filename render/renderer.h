@@ -14,11 +14,11 @@
 namespace ivory {
 
 struct RenderOptions {
-  int spp = 0;            // samples per pixel; 0: the scene's render.spp
-  int max_depth = -1;     // scattering vertices; -1: the scene's render.max_depth
-  uint64_t seed = 0;      // 0: the scene's render.seed
-  int threads = 0;        // 0: every core
-  bool beauty = false;    // GGX rough-dielectric highlights in place of the delta reflection
+  int spp = 0;          // samples per pixel; 0: the scene's render.spp
+  int max_depth = -1;   // scattering vertices; -1: the scene's render.max_depth
+  uint64_t seed = 0;    // 0: the scene's render.seed
+  int threads = 0;      // 0: every core
+  bool beauty = false;  // GGX rough-dielectric highlights in place of the delta reflection
   double beauty_roughness = 0.12;  // GGX alpha of the beauty lobe
   // Beauty: the enamel's and gums' smooth shading normals (interpolated vertex normals) for the
   // highlight and the Fresnel terms; false: the facets' geometric normals, as the other passes.
@@ -42,8 +42,8 @@ struct RenderOptions {
 
 struct RenderStats {
   double seconds = 0;
-  uint64_t paths = 0;  // camera paths traced
-  uint64_t rays = 0;   // Embree queries (intersections and occlusion segments)
+  uint64_t paths = 0;    // camera paths traced
+  uint64_t rays = 0;     // Embree queries (intersections and occlusion segments)
   int threads_used = 0;  // distinct OS threads that traced at least one tile
 };
 

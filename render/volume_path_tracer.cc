@@ -9,15 +9,15 @@
 #include <algorithm>
 #include <chrono>
 #include <cmath>
-#include <limits>
 #include <functional>
+#include <limits>
 #include <mutex>
 #include <thread>
 
 #include "model/absorption_lookup.h"
 #include "model/constants.h"
-#include "model/fresnel.h"
 #include "model/frame.h"
+#include "model/fresnel.h"
 #include "model/henyey_greenstein.h"
 #include "render/pinhole_camera.h"
 
@@ -85,10 +85,14 @@ VolumePathTracer::VolumePathTracer(const Scene& scene)
 
 Rgb VolumePathTracer::SigmaT(const Region& region) const {
   switch (region.kind) {
-    case RegionKind::kEnamel: return scene_.teeth[region.object].enamel.sigma_t;
-    case RegionKind::kDentin: return scene_.teeth[region.object].dentin.sigma_t;
-    case RegionKind::kGums: return scene_.gums[region.object].medium.sigma_t;
-    case RegionKind::kAir: break;
+    case RegionKind::kEnamel:
+      return scene_.teeth[region.object].enamel.sigma_t;
+    case RegionKind::kDentin:
+      return scene_.teeth[region.object].dentin.sigma_t;
+    case RegionKind::kGums:
+      return scene_.gums[region.object].medium.sigma_t;
+    case RegionKind::kAir:
+      break;
   }
   return Rgb::Zero();
 }
@@ -109,8 +113,8 @@ Eigen::Vector3d VolumePathTracer::BeautyNormal(const SurfaceHit& hit, const Eige
 }
 
 bool VolumePathTracer::NextHit(const Eigen::Vector3d& origin, const Eigen::Vector3d& dir,
-                               double t_max, int last_geometry, int last_triangle,
-                               SurfaceHit* hit, uint64_t* rays) const {
+                               double t_max, int last_geometry, int last_triangle, SurfaceHit* hit,
+                               uint64_t* rays) const {
   double t_min = last_geometry >= 0 ? kRayEpsilon : 0.0;
   for (int attempt = 0; attempt < 4; ++attempt) {
     ++*rays;
@@ -163,8 +167,10 @@ int VolumePathTracer::SigmaTOffset(const Region& region, const ParameterLayout& 
       return layout.ToothMedium(region.object, false, MediumParameter::kSigmaT);
     case RegionKind::kDentin:
       return layout.ToothMedium(region.object, true, MediumParameter::kSigmaT);
-    case RegionKind::kGums: return layout.GumsMedium(region.object, MediumParameter::kSigmaT);
-    case RegionKind::kAir: break;
+    case RegionKind::kGums:
+      return layout.GumsMedium(region.object, MediumParameter::kSigmaT);
+    case RegionKind::kAir:
+      break;
   }
   return -1;
 }
@@ -210,8 +216,7 @@ bool VolumePathTracer::DentinCrossingRates(const SurfaceHit& hit, const Eigen::V
 
 void VolumePathTracer::ScoreDentinCrossing(const SurfaceHit& hit, const Eigen::Vector3d& dt_dc,
                                            const Region& exited, const Region& entered,
-                                           const ParameterLayout& layout,
-                                           PathScore* score) const {
+                                           const ParameterLayout& layout, PathScore* score) const {
   const Rgb dsigma = SigmaT(entered) - SigmaT(exited);  // ∂ ln T / ∂t_b
   if ((dsigma == 0).all()) return;
   const int tooth = embree_.info(hit.geometry).object;
@@ -368,7 +373,8 @@ void VolumePathTracer::ScoreScattering(const ScatteringVertex& v, const Eigen::V
   }
   if (dl_dc.squaredNorm() > 0) {
     const Rgb dln_dl = (scene_.teeth[t].enamel.albedo - scene_.teeth[t].dentin.albedo) * inv_albedo;
-    for (int k = 0; k < 3; ++k) score->AddScalar(layout.ToothDentinWeights(t) + k, dln_dl * dl_dc[k]);
+    for (int k = 0; k < 3; ++k)
+      score->AddScalar(layout.ToothDentinWeights(t) + k, dln_dl * dl_dc[k]);
   }
 }
 
@@ -395,9 +401,10 @@ void VolumePathTracer::ScorePhase(const ScatteringVertex& v, const Eigen::Vector
   if (dl_dc.squaredNorm() > 0) {
     const TwoLobePhase& pe = scene_.teeth[t].enamel.phase;
     const TwoLobePhase& pd = scene_.teeth[t].dentin.phase;
-    const Rgb dln_dl = d.d_beta * (pe.beta - pd.beta) + d.d_g1 * (pe.g1 - pd.g1) +
-                       d.d_g2 * (pe.g2 - pd.g2);
-    for (int k = 0; k < 3; ++k) score->AddScalar(layout.ToothDentinWeights(t) + k, dln_dl * dl_dc[k]);
+    const Rgb dln_dl =
+        d.d_beta * (pe.beta - pd.beta) + d.d_g1 * (pe.g1 - pd.g1) + d.d_g2 * (pe.g2 - pd.g2);
+    for (int k = 0; k < 3; ++k)
+      score->AddScalar(layout.ToothDentinWeights(t) + k, dln_dl * dl_dc[k]);
   }
 }
 
@@ -407,8 +414,8 @@ void VolumePathTracer::ScorePhase(const ScatteringVertex& v, const Eigen::Vector
 
 Rgb VolumePathTracer::ShadowTransmittance(const Eigen::Vector3d& p, const Eigen::Vector3d& dir,
                                           double distance, MediumState state, uint64_t* rays,
-                                          int start_geometry, int start_triangle,
-                                          PathScore* score, const ParameterLayout* layout,
+                                          int start_geometry, int start_triangle, PathScore* score,
+                                          const ParameterLayout* layout,
                                           bool smooth_normals) const {
   Rgb transmittance = Rgb::Ones();
   Eigen::Vector3d origin = p;
@@ -463,10 +470,10 @@ Rgb VolumePathTracer::ShadowTransmittance(const Eigen::Vector3d& p, const Eigen:
 // ---------------------------------------------------------------------------------------------
 
 Rgb VolumePathTracer::TracePath(const Eigen::Vector3d& camera_origin,
-                                const Eigen::Vector3d& camera_direction,
-                                const PointLight& light, const RenderOptions& options,
-                                PathSampler* sampler, uint64_t* rays, GradientSink* sink,
-                                const ParameterLayout* layout, AlbedoPowerTally* tally) const {
+                                const Eigen::Vector3d& camera_direction, const PointLight& light,
+                                const RenderOptions& options, PathSampler* sampler, uint64_t* rays,
+                                GradientSink* sink, const ParameterLayout* layout,
+                                AlbedoPowerTally* tally) const {
   return TraceFrom(camera_origin, camera_direction, PathStart(), light, options, sampler, rays,
                    sink, layout, tally);
 }
@@ -655,8 +662,7 @@ Rgb VolumePathTracer::TraceFrom(const Eigen::Vector3d& start_origin,
       // (One fork index per crossing, whether or not it has a term: streams as before.)
       const int fork_index = path && sink->dentin_interface_term ? interface_terms++ : -1;
       Eigen::Vector3d dt_dc;
-      if (path && (SigmaT(next) != SigmaT(region)).any() &&
-          DentinCrossingRates(hit, dir, &dt_dc)) {
+      if (path && (SigmaT(next) != SigmaT(region)).any() && DentinCrossingRates(hit, dir, &dt_dc)) {
         ScoreDentinCrossing(hit, dt_dc, region, next, *layout, path);
         if (fork_index >= 0) {
           PathSampler independent = sampler->Fork(fork_index);
@@ -695,8 +701,7 @@ Rgb VolumePathTracer::TraceFrom(const Eigen::Vector3d& start_origin,
       if (cos_l > 0 && ng.dot(wl) > 0) {
         const Eigen::Vector3d h = (wo + wl).normalized();
         const double f = GgxD(n.dot(h), alpha) * GgxG1(cos_o, alpha) * GgxG1(cos_l, alpha) *
-                         FresnelDielectric(std::abs(wl.dot(h)), surface.eta) /
-                         (4 * cos_o * cos_l);
+                         FresnelDielectric(std::abs(wl.dot(h)), surface.eta) / (4 * cos_o * cos_l);
         const Rgb tl = ShadowTransmittance(hit.position, wl, r, state, rays, hit.geometry,
                                            hit.triangle, nullptr, nullptr, smooth_normals);
         radiance += mis_weight() * f * cos_l * tl * light.intensity / (r * r);
@@ -795,8 +800,7 @@ namespace {
 
 // Photos of one capture get independent streams.
 uint64_t PixelKey(int camera_index, int light_index, int x, int y, int width) {
-  return (uint64_t(camera_index) << 48) | (uint64_t(light_index) << 32) |
-         (uint64_t(y) * width + x);
+  return (uint64_t(camera_index) << 48) | (uint64_t(light_index) << 32) | (uint64_t(y) * width + x);
 }
 
 template <class TileLog>
@@ -885,8 +889,8 @@ void VolumePathTracer::RenderGradient(int camera_index, int light_index,
   // the lists are summed in tile order, so the result does not depend on the thread count.
   tbb::enumerable_thread_specific<GradientAccumulator> accumulators(
       [&] { return GradientAccumulator(layout.size()); });
-  const int num_tiles = ((camera.width + kTileSize - 1) / kTileSize) *
-                        ((camera.height + kTileSize - 1) / kTileSize);
+  const int num_tiles =
+      ((camera.width + kTileSize - 1) / kTileSize) * ((camera.height + kTileSize - 1) / kTileSize);
   std::vector<std::vector<std::pair<int, double>>> tile_gradients(num_tiles);
 
   auto trace_pixel = [&](int x, int y, uint64_t* rays) {
@@ -894,8 +898,7 @@ void VolumePathTracer::RenderGradient(int camera_index, int light_index,
     if ((w == 0).all()) return;  // nothing to differentiate: skip the pixel's paths
     GradientSink sink;
     sink.dentin_interface_term = gradient_options.dentin_interface_term;
-    sink.interface_continuation_probability =
-        gradient_options.interface_continuation_probability;
+    sink.interface_continuation_probability = gradient_options.interface_continuation_probability;
     sink.interface_common_random_numbers = gradient_options.interface_common_random_numbers;
     sink.adjoint = w / options.spp;
     sink.accumulator = &accumulators.local();
@@ -934,10 +937,9 @@ std::vector<std::vector<Rgb>> VolumePathTracer::RenderAlbedoPowers(
   return bins;
 }
 
-Eigen::MatrixXd VolumePathTracer::RenderJacobian(int camera_index, int light_index,
-                                                 const ParameterLayout& layout,
-                                                 const RenderOptions& options_in,
-                                                 const GradientPassOptions& gradient_options) const {
+Eigen::MatrixXd VolumePathTracer::RenderJacobian(
+    int camera_index, int light_index, const ParameterLayout& layout,
+    const RenderOptions& options_in, const GradientPassOptions& gradient_options) const {
   CheckIndices(camera_index, light_index);
   const RenderOptions options = Resolve(options_in);
   const Camera& camera = scene_.cameras[camera_index];
@@ -951,8 +953,7 @@ Eigen::MatrixXd VolumePathTracer::RenderJacobian(int camera_index, int light_ind
         Eigen::Matrix<double, 3, Eigen::Dynamic>::Zero(3, layout.size());
     GradientSink sink;
     sink.dentin_interface_term = gradient_options.dentin_interface_term;
-    sink.interface_continuation_probability =
-        gradient_options.interface_continuation_probability;
+    sink.interface_continuation_probability = gradient_options.interface_continuation_probability;
     sink.interface_common_random_numbers = gradient_options.interface_common_random_numbers;
     sink.rows = &rows;
     const uint64_t key = PixelKey(camera_index, light_index, x, y, camera.width);

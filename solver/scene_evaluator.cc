@@ -108,8 +108,8 @@ PhotoEvaluation SceneEvaluator::EvaluatePhoto(int index, bool gradient, bool kee
   const Photo& photo = scene_->images[index];
   CHECK(!photo.image.pixels.empty()) << "photo " << photo.file << " is not loaded";
   PhotoEvaluation result;
-  const std::vector<Rgb> rendered = tracer_->RenderRadiance(
-      photo.camera_index, photo.light_index, options_.render, &result.image_stats);
+  const std::vector<Rgb> rendered = tracer_->RenderRadiance(photo.camera_index, photo.light_index,
+                                                            options_.render, &result.image_stats);
   std::vector<Rgb> adjoint(rendered.size(), Rgb::Zero());
   double sum = 0;
   for (size_t p = 0; p < rendered.size(); ++p) {
@@ -130,8 +130,8 @@ PhotoEvaluation SceneEvaluator::EvaluatePhoto(int index, bool gradient, bool kee
     GradientPassOptions gopts;
     gopts.reuse_image_samples = options_.reuse_image_samples;
     gopts.dentin_interface_term = options_.dentin_interface_term;
-    tracer_->RenderGradient(photo.camera_index, photo.light_index, adjoint, layout_,
-                            grad_options, gopts, &physical, &result.gradient_stats);
+    tracer_->RenderGradient(photo.camera_index, photo.light_index, adjoint, layout_, grad_options,
+                            gopts, &physical, &result.gradient_stats);
     result.gradient_u = ChainToUnconstrained(physical, u_, layout_);
     result.gradient_physical = std::move(physical);
   }

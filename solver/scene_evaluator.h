@@ -41,11 +41,11 @@ constexpr int kLossBatches = 16;
 double BatchSumStandardError(const std::array<double, kLossBatches>& batches);
 
 struct PhotoEvaluation {
-  double loss = 0;                        // ρ_i
+  double loss = 0;                                // ρ_i
   std::array<double, kLossBatches> batch_loss{};  // ρ_i's terms by batch (they sum to ρ_i)
-  std::vector<double> gradient_u;         // ∂ρ_i/∂u when requested
-  std::vector<double> gradient_physical;  // ∂ρ_i/∂x (physical values) when requested
-  std::vector<Rgb> rendered;              // C^A, when requested
+  std::vector<double> gradient_u;                 // ∂ρ_i/∂u when requested
+  std::vector<double> gradient_physical;          // ∂ρ_i/∂x (physical values) when requested
+  std::vector<Rgb> rendered;                      // C^A, when requested
   RenderStats image_stats, gradient_stats;
 };
 

@@ -1,6 +1,5 @@
 // Whole-image properties of the renderer on small analytic scenes.
 #include <gtest/gtest.h>
-
 #include <tbb/global_control.h>
 
 #include <chrono>
@@ -75,8 +74,8 @@ TEST(RenderSmokeTest, TwoThreadRenderRunsOnTwoThreads) {
   };
   RenderStats stats;
   renderer->Render(0, 0, options, &stats);
-  EXPECT_EQ(stats.threads_used, 2) << "a 2-thread render ran its tiles on " << stats.threads_used
-                                   << " thread(s)";
+  EXPECT_EQ(stats.threads_used, 2)
+      << "a 2-thread render ran its tiles on " << stats.threads_used << " thread(s)";
   options.threads = 1;
   options.tile_begins = nullptr;
   RenderStats one;
