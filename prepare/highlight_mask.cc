@@ -1,7 +1,11 @@
 #include "prepare/highlight_mask.h"
 
+#include <OpenImageIO/imagebuf.h>
+#include <OpenImageIO/imagebufalgo.h>
+
 #include <Eigen/Geometry>
 #include <algorithm>
+#include <cfloat>
 #include <cmath>
 #include <vector>
 
@@ -19,6 +23,45 @@ bool MaskValid(const Image* mask, int x, int y) { return !mask || mask->at(x, y,
 
 Eigen::Vector3d Pixel(const Image& rgb, int x, int y) {
   return Eigen::Vector3d(rgb.at(x, y, 0), rgb.at(x, y, 1), rgb.at(x, y, 2));
+}
+
+// The grey-scale opening of `values` (w x h, row-major) over the valid pixels: erosion (minimum)
+// then dilation (maximum) over a (2 radius + 1)^2 square, with OpenImageIO's erode and dilate.
+// Pixels outside the mask, and a border of `radius` around the image, hold +FLT_MAX for the
+// erosion and -FLT_MAX for the dilation, so they never enter a valid pixel's window: the
+// background cannot pull the tooth's estimate down at the silhouette. The opening removes bright
+// features narrower than the window and keeps smooth shading (it never exceeds the values, and
+// on a slope it follows them). Invalid pixels get 0.
+std::vector<double> MaskedOpening(const std::vector<double>& values, const std::vector<char>& valid,
+                                  int w, int h, int radius) {
+  namespace IBA = OIIO::ImageBufAlgo;
+  const int pw = w + 2 * radius, ph = h + 2 * radius, side = 2 * radius + 1;
+  std::vector<float> padded(size_t(pw) * ph, FLT_MAX);
+  for (int y = 0; y < h; ++y) {
+    for (int x = 0; x < w; ++x) {
+      const size_t i = size_t(y) * w + x;
+      if (valid[i]) padded[size_t(y + radius) * pw + x + radius] = static_cast<float>(values[i]);
+    }
+  }
+  const OIIO::ImageSpec spec(pw, ph, 1, OIIO::TypeDesc::FLOAT);
+  const OIIO::ImageBuf src(spec, padded.data());
+  const OIIO::ImageBuf eroded = IBA::erode(src, side, side);
+  std::vector<float> buffer(size_t(pw) * ph);
+  eroded.get_pixels(eroded.roi(), OIIO::TypeDesc::FLOAT, buffer.data());
+  for (size_t i = 0; i < buffer.size(); ++i) {
+    if (padded[i] == FLT_MAX) buffer[i] = -FLT_MAX;
+  }
+  const OIIO::ImageBuf eroded_valid(spec, buffer.data());
+  const OIIO::ImageBuf opened = IBA::dilate(eroded_valid, side, side);
+  opened.get_pixels(opened.roi(), OIIO::TypeDesc::FLOAT, buffer.data());
+  std::vector<double> out(size_t(w) * h, 0.0);
+  for (int y = 0; y < h; ++y) {
+    for (int x = 0; x < w; ++x) {
+      const size_t i = size_t(y) * w + x;
+      if (valid[i]) out[i] = buffer[size_t(y + radius) * pw + x + radius];
+    }
+  }
+  return out;
 }
 
 }  // namespace
@@ -61,6 +104,11 @@ bool DetectHighlights(const Image& linear_rgb, const Image* mask, const Highligh
   if (!(options.threshold > 0 && options.threshold < 1)) {
     *error = "highlight threshold " + std::to_string(options.threshold) +
              ": the specular share is in [0, 1]; give a threshold in (0, 1)";
+    return false;
+  }
+  if (options.window_radius < 1) {
+    *error = "highlight window radius " + std::to_string(options.window_radius) +
+             ": the opening needs a window of at least 3x3 pixels (radius >= 1)";
     return false;
   }
   const Eigen::Matrix3d suv = SuvRotation(l);
@@ -107,15 +155,32 @@ bool DetectHighlights(const Image& linear_rgb, const Image* mask, const Highligh
     k = Percentile(ratios, options.ratio_percentile);
   }
   r.diffuse_ratio = k;
+  r.used_spatial = options.method != HighlightMethod::kSuv;
+  r.used_suv = options.method == HighlightMethod::kSuv ||
+               (options.method == HighlightMethod::kAuto && k > 0 && 1 / k >= options.min_chroma);
+  // The diffuse S from space: the opening of the smoothed S (smoothing keeps the erosion's
+  // minimum from following the noise down), against the pixel's own S (a one-pixel glint is not
+  // averaged away).
+  std::vector<char> valid_of(size_t(w) * h);
+  for (int y = 0; y < h; ++y) {
+    for (int x = 0; x < w; ++x) valid_of[size_t(y) * w + x] = MaskValid(mask, x, y);
+  }
+  std::vector<double> opening;
+  if (r.used_spatial) opening = MaskedOpening(s_of, valid_of, w, h, options.window_radius);
   r.highlights = Image(w, h, 1);
   r.valid = Image(w, h, 1);
   for (int y = 0; y < h; ++y) {
     for (int x = 0; x < w; ++x) {
       const size_t i = size_t(y) * w + x;
       const bool in = MaskValid(mask, x, y);
+      bool highlight = in && lit(i);
       // The share of S that the diffuse ratio cannot explain.
-      const double share = lit(i) ? (s_of[i] - k * uv_of[i]) / s_of[i] : 0.0;
-      const bool highlight = in && share > options.threshold;
+      if (highlight && r.used_suv)
+        highlight = (s_of[i] - k * uv_of[i]) / s_of[i] > options.threshold;
+      // The share of S above the local diffuse estimate.
+      const double s = suv_of[i][0];
+      if (highlight && r.used_spatial)
+        highlight = s > 0 && (s - opening[i]) / s > options.threshold;
       r.highlights.at(x, y, 0) = highlight ? 1.f : 0.f;
       r.valid.at(x, y, 0) = in && !highlight ? 1.f : 0.f;
       r.highlight_pixels += highlight;

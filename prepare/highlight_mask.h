@@ -14,6 +14,17 @@
 // they cannot pull a low percentile up, while the variation of the body colour over a tooth
 // (bluish incisal edge, yellow cervical third) raises it on a minority of pixels that the
 // threshold must then tolerate.
+//
+// Near-white teeth (real ones) have |UV| at 3-10 % of S, below the chroma noise of a photo, and
+// k|UV| is then no estimate of the diffuse S. A second estimate uses space instead of colour:
+// a point light's highlight is small and compact while diffuse shading varies smoothly, so the
+// grey-scale opening of S (erosion then dilation over a window wider than a highlight, inside
+// the mask) is the diffuse S with the highlight removed, and the spatial share is
+// (S - opening) / S. It is colour-blind: it also finds the coloured glints a translucent tooth
+// shows (light that went through the tooth and was reflected inside), which the SUV share, seeing
+// only the light's colour, cannot. Where the photo's diffuse chroma 1/k is high enough to trust,
+// the default (kAuto) asks both shares to exceed the threshold, which removes the spatial
+// estimate's false positives on bright diffuse ridges; otherwise the spatial share alone.
 #ifndef IVORY_PREPARE_HIGHLIGHT_MASK_H_
 #define IVORY_PREPARE_HIGHLIGHT_MASK_H_
 
@@ -24,9 +35,17 @@
 
 namespace ivory {
 
+enum class HighlightMethod {
+  kAuto,     // kSuv and kSpatial both where 1/k >= min_chroma, kSpatial otherwise
+  kSuv,      // the SUV share alone (Mallick et al. 2005)
+  kSpatial,  // the spatial share alone
+};
+
 struct HighlightOptions {
   Eigen::Vector3d light_color = Eigen::Vector3d::Ones();  // linear RGB, any scale
-  // A pixel is a highlight where its specular share (S - k |UV|) / S exceeds this.
+  HighlightMethod method = HighlightMethod::kAuto;
+  // A pixel is a highlight where its specular share (SUV: (S - k |UV|) / S; spatial:
+  // (S - opening) / S) exceeds this.
   double threshold = 0.25;
   // k: > 0 given; 0: the `ratio_percentile` of S / |UV| over the valid lit pixels.
   double diffuse_ratio = 0;
@@ -39,12 +58,21 @@ struct HighlightOptions {
   // Carlo) noise would otherwise dominate |UV|. U and V are averaged signed, before the norm,
   // which noise would bias upward. 0: per pixel.
   int smoothing_radius = 1;
+  // The spatial estimate: the opening of the smoothed S over a (2 window_radius + 1)^2 square of
+  // valid pixels, against the pixel's own S. The window must be wider than a highlight (a
+  // highlight wider than it survives the opening and is missed) and narrower than the tooth's
+  // diffuse features (a ridge narrower than it is removed and flagged).
+  int window_radius = 5;
+  // kAuto: the SUV share is used too where the diffuse chroma 1/k is at least this (yellow
+  // media ~0.35, near-white literature-like ones 0.02-0.03).
+  double min_chroma = 0.2;
 };
 
 struct HighlightResult {
   Image highlights;          // one channel: 1 highlight, 0 not (only where the input mask is valid)
   Image valid;               // one channel: input mask valid and not a highlight
   double diffuse_ratio = 0;  // k used
+  bool used_suv = false, used_spatial = false;  // the shares that were thresholded
   int highlight_pixels = 0;
   int valid_pixels_in = 0;
 };
@@ -55,7 +83,7 @@ Eigen::Matrix3d SuvRotation(const Eigen::Vector3d& light_color);
 
 // Highlights of a linear RGB photo. `mask`: one or more channels, valid where the first is
 // nonzero, or nullptr (all valid). False with an error when the sizes differ or the light colour
-// is not a positive RGB triple.
+// is not a positive RGB triple, or an option is out of range.
 bool DetectHighlights(const Image& linear_rgb, const Image* mask, const HighlightOptions& options,
                       HighlightResult* result, std::string* error);
 

@@ -59,40 +59,115 @@ TEST(HighlightTest, SpecularShareOfSyntheticPixels) {
 // pass of the same view (delta reflection: no highlight of a point light). A tooth pixel is a
 // true highlight where the beauty pass adds more than half of the image pass's value (a
 // specular share above 1/3) and more than 20 % of the tooth's median value; the mask, at its
-// default threshold 0.25, must find 90 % of them and flag at most 5 % of the tooth's pixels that
-// are not.
-TEST(HighlightTest, FindsTheBeautyPassHighlightsOfARenderedTooth) {
-  // The two-region sphere tooth of the renderer's tests (enamel r 4 mm, dentin r 2 mm) with
-  // yellow, absorbing media of achromatic extinction: the colour comes from the albedos, so the
-  // Monte Carlo noise of the colour (spectral MIS weights) stays small, and |UV| is ~1/3 of S.
-  // (A near-white tooth, literature-like media, leaves |UV| at 3-10 % of S: at test-affordable
-  // sample counts its chroma noise then exceeds its chroma, and no per-pixel SUV ratio can
-  // separate highlights; see the README.)
+// default threshold, must find 90 % of them and flag at most 5 % of the tooth's pixels that
+// are not. The image pass itself, a photo without highlights, must get at most 5 % flagged.
+struct HighlightScore {
+  int tooth_pixels = 0, truth_pixels = 0;
+  double recall = 0, false_positives = 0;  // of the truth; of the tooth's pixels
+  double flagged_without_highlights = 0;   // of the tooth's pixels, on the image pass
+};
+
+struct Renders {
+  Image image, beauty;
+};
+
+Renders RenderBothPasses(const Renderer& renderer, int light, RenderOptions options) {
+  Renders r;
+  r.image = renderer.Render(0, light, options);
+  options.beauty = true;
+  r.beauty = renderer.Render(0, light, options);
+  return r;
+}
+
+// `ho` with the light's colour of `light`.
+HighlightScore Score(const Scene& scene, const Image& tooth, int light, const Renders& renders,
+                     HighlightOptions ho, const char* name) {
+  HighlightScore score;
+  const Image& image = renders.image;
+  const Image& beauty = renders.beauty;
+  std::string error;
+  ho.light_color = scene.lights[light].intensity.matrix();
+  HighlightResult result, on_image;
+  EXPECT_TRUE(DetectHighlights(beauty, &tooth, ho, &result, &error)) << error;
+  EXPECT_TRUE(DetectHighlights(image, &tooth, ho, &on_image, &error)) << error;
+  const int pixels = tooth.width * tooth.height;
+  std::vector<double> tooth_values;
+  for (int p = 0; p < pixels; ++p) {
+    if (tooth.pixels[p] != 0.f) {
+      tooth_values.push_back(image.pixels[p * 3] + image.pixels[p * 3 + 1] +
+                             image.pixels[p * 3 + 2]);
+    }
+  }
+  score.tooth_pixels = static_cast<int>(tooth_values.size());
+  if (tooth_values.empty()) return score;
+  std::nth_element(tooth_values.begin(), tooth_values.begin() + tooth_values.size() / 2,
+                   tooth_values.end());
+  const double median = tooth_values[tooth_values.size() / 2];
+  int found = 0, false_positives = 0;
+  for (int p = 0; p < pixels; ++p) {
+    if (tooth.pixels[p] == 0.f) continue;
+    double added = 0, diffuse = 0;
+    for (int c = 0; c < 3; ++c) {
+      added += beauty.pixels[p * 3 + c] - image.pixels[p * 3 + c];
+      diffuse += image.pixels[p * 3 + c];
+    }
+    // Dark silhouette pixels, where two renders' noise alone exceeds half the value, excluded.
+    const bool is_highlight = added > 0.5 * diffuse && added > 0.2 * median;
+    const bool detected = result.highlights.pixels[p] != 0.f;
+    score.truth_pixels += is_highlight;
+    found += is_highlight && detected;
+    false_positives += detected && !is_highlight;
+  }
+  score.recall = double(found) / std::max(1, score.truth_pixels);
+  score.false_positives = double(false_positives) / score.tooth_pixels;
+  score.flagged_without_highlights = double(on_image.highlight_pixels) / score.tooth_pixels;
+  std::printf(
+      "%s, light %d: %d tooth pixels, %d highlight pixels, recall %.3f, false positives %.3f of "
+      "the tooth (k %.3f, SUV %d, spatial %d); on the image pass %.3f flagged\n",
+      name, light, score.tooth_pixels, score.truth_pixels, score.recall, score.false_positives,
+      result.diffuse_ratio, result.used_suv, result.used_spatial, score.flagged_without_highlights);
+  return score;
+}
+
+void ExpectFound(const HighlightScore& score, int light) {
+  EXPECT_GT(score.truth_pixels, 10) << light;  // a view with highlights to find
+  EXPECT_GE(score.recall, 0.9) << light;
+  EXPECT_LE(score.false_positives, 0.05) << light;
+  EXPECT_LE(score.flagged_without_highlights, 0.05) << light;
+}
+
+// The two-region sphere tooth of the renderer's tests (enamel r 4 mm, dentin r 2 mm) at 40 x 40,
+// under a white and a warm light; its pixels are the centres whose ray meets the enamel sphere.
+Scene SphereToothScene(const Medium& enamel, const Medium& dentin, Image* tooth) {
   Scene scene;
   const int size = 40;
   scene.cameras.push_back(testing::LookAtCamera("c", {0, 0, 60}, size, size, 250));
   testing::AddPointLights({{20, -30, 80}, {-40, 10, 70}}, 1e4, &scene);
   scene.lights[1].intensity = Rgb(1.0e4, 0.95e4, 0.85e4);  // a warmer light
-  scene.teeth.push_back(testing::MakeSphereTooth(
-      4, 2, testing::MakeMedium(Rgb::Constant(4.0), Rgb(0.85, 0.7, 0.5)),
-      testing::MakeMedium(Rgb::Constant(8.0), Rgb(0.8, 0.6, 0.4)), /*subdivisions=*/4));
-  std::string error;
-  auto renderer = Renderer::Create(scene, &error);
-  ASSERT_TRUE(renderer) << error;
-  // The tooth's pixels: centres whose ray meets the enamel sphere.
+  scene.teeth.push_back(testing::MakeSphereTooth(4, 2, enamel, dentin, /*subdivisions=*/4));
   const Camera& camera = scene.cameras[0];
-  Image tooth(size, size, 1);
-  int tooth_pixels = 0;
+  *tooth = Image(size, size, 1);
   for (int y = 0; y < size; ++y) {
     for (int x = 0; x < size; ++x) {
       const Eigen::Vector3d d = testing::ReferenceCameraRay(camera, x + 0.5, y + 0.5);
       const Eigen::Vector3d c = testing::ReferenceCameraCenter(camera);
       const double b = c.dot(d), disc = b * b - (c.squaredNorm() - 16.0);
-      tooth.at(x, y, 0) = disc > 0 ? 1.f : 0.f;
-      tooth_pixels += disc > 0;
+      tooth->at(x, y, 0) = disc > 0 ? 1.f : 0.f;
     }
   }
-  ASSERT_GT(tooth_pixels, 300);
+  return scene;
+}
+
+TEST(HighlightTest, FindsTheBeautyPassHighlightsOfARenderedTooth) {
+  // Yellow, absorbing media of achromatic extinction: the colour comes from the albedos, so the
+  // Monte Carlo noise of the colour (spectral MIS weights) stays small, and |UV| is ~1/3 of S.
+  Image tooth;
+  const Scene scene =
+      SphereToothScene(testing::MakeMedium(Rgb::Constant(4.0), Rgb(0.85, 0.7, 0.5)),
+                       testing::MakeMedium(Rgb::Constant(8.0), Rgb(0.8, 0.6, 0.4)), &tooth);
+  std::string error;
+  auto renderer = Renderer::Create(scene, &error);
+  ASSERT_TRUE(renderer) << error;
   for (int light = 0; light < 2; ++light) {
     RenderOptions options;
     // The truth is the difference of two Monte Carlo renders: below ~100 spp its noise alone
@@ -101,47 +176,37 @@ TEST(HighlightTest, FindsTheBeautyPassHighlightsOfARenderedTooth) {
     options.spp = 128;
     options.max_depth = 4;  // the media absorb: deeper paths add little
     options.seed = 3 + light;
-    const Image image = renderer->Render(0, light, options);
-    options.beauty = true;
-    const Image beauty = renderer->Render(0, light, options);
-    HighlightOptions ho;
-    ho.light_color = scene.lights[light].intensity.matrix();
-    HighlightResult result;
-    ASSERT_TRUE(DetectHighlights(beauty, &tooth, ho, &result, &error)) << error;
-    std::vector<double> tooth_values;
-    for (int p = 0; p < size * size; ++p) {
-      if (tooth.pixels[p] != 0.f) {
-        tooth_values.push_back(image.pixels[p * 3] + image.pixels[p * 3 + 1] +
-                               image.pixels[p * 3 + 2]);
-      }
-    }
-    std::nth_element(tooth_values.begin(), tooth_values.begin() + tooth_values.size() / 2,
-                     tooth_values.end());
-    const double median = tooth_values[tooth_values.size() / 2];
-    int truth_pixels = 0, found = 0, false_positives = 0;
-    for (int p = 0; p < size * size; ++p) {
-      if (tooth.pixels[p] == 0.f) continue;
-      double added = 0, diffuse = 0;
-      for (int c = 0; c < 3; ++c) {
-        added += beauty.pixels[p * 3 + c] - image.pixels[p * 3 + c];
-        diffuse += image.pixels[p * 3 + c];
-      }
-      // Dark silhouette pixels, where two renders' noise alone exceeds half the value, excluded.
-      const bool is_highlight = added > 0.5 * diffuse && added > 0.2 * median;
-      const bool detected = result.highlights.pixels[p] != 0.f;
-      truth_pixels += is_highlight;
-      found += is_highlight && detected;
-      false_positives += detected && !is_highlight;
-    }
-    const double recall = double(found) / std::max(1, truth_pixels);
-    const double fp = double(false_positives) / tooth_pixels;
-    std::printf(
-        "light %d: %d tooth pixels, %d highlight pixels, recall %.3f, false positives %.3f of "
-        "the tooth (k %.3f)\n",
-        light, tooth_pixels, truth_pixels, recall, fp, result.diffuse_ratio);
-    EXPECT_GT(truth_pixels, 10) << light;  // a view with highlights to find
-    EXPECT_GE(recall, 0.9) << light;
-    EXPECT_LE(fp, 0.05) << light;
+    const HighlightScore score =
+        Score(scene, tooth, light, RenderBothPasses(*renderer, light, options), HighlightOptions(),
+              "yellow, auto (SUV and spatial)");
+    ASSERT_GT(score.tooth_pixels, 300);
+    ExpectFound(score, light);
+  }
+}
+
+// Near-white, translucent media (the smoke scene's, literature-like: albedos 0.97-0.99 and
+// sigma_t 1-1.5 /mm in the enamel): |UV| is 3-10 % of S, below the renders' chroma noise.
+TEST(HighlightTest, FindsTheHighlightsOfANearWhiteSphereTooth) {
+  Image tooth;
+  const Scene scene =
+      SphereToothScene(testing::MakeMedium(Rgb(1.0, 1.2, 1.5), Rgb(0.99, 0.98, 0.97)),
+                       testing::MakeMedium(Rgb(3, 3.5, 4), Rgb(0.95, 0.9, 0.8)), &tooth);
+  std::string error;
+  auto renderer = Renderer::Create(scene, &error);
+  ASSERT_TRUE(renderer) << error;
+  for (int light = 0; light < 2; ++light) {
+    RenderOptions options;
+    options.spp = 128;
+    options.max_depth = 8;  // albedos near 1: longer paths than the yellow media's
+    options.seed = 5 + light;
+    const Renders renders = RenderBothPasses(*renderer, light, options);
+    const HighlightScore score =
+        Score(scene, tooth, light, renders, HighlightOptions(), "near-white, auto (spatial)");
+    ExpectFound(score, light);
+    // The SUV share alone, for the record (its k |UV| is chroma noise here: see the README).
+    HighlightOptions suv;
+    suv.method = HighlightMethod::kSuv;
+    Score(scene, tooth, light, renders, suv, "near-white, SUV alone");
   }
 }
 

@@ -45,9 +45,19 @@ DEFINE_string(masks, "",
               "--highlights: the user's masks, comma-separated, one per photo or one for all "
               "(valid where the first channel is nonzero). With --assemble: masks named CAMERA "
               "or CAMERA_LIGHT[_valid|_mask], ANDed per photo.");
+DEFINE_string(highlight_method, "auto",
+              "--highlights: suv (Mallick's share (S - k|UV|)/S), spatial (the share of S above "
+              "its grey-scale opening over the --highlight_window: near-white teeth, whose "
+              "chroma is below the noise), or auto (both must exceed the threshold where the "
+              "diffuse chroma 1/k >= --highlight_min_chroma, spatial alone otherwise).");
 DEFINE_double(highlight_threshold, 0.25,
-              "--highlights: a pixel is a highlight where its specular share (S - k|UV|)/S "
-              "exceeds this.");
+              "--highlights: a pixel is a highlight where its specular share exceeds this.");
+DEFINE_int32(highlight_window, 5,
+             "--highlights: the spatial share's opening is over (2N+1)^2 valid pixels; N >= 1, "
+             "wider than a highlight, narrower than the tooth's diffuse features.");
+DEFINE_double(highlight_min_chroma, 0.2,
+              "--highlights with --highlight_method=auto: the diffuse chroma 1/k from which the "
+              "SUV share is trusted too.");
 DEFINE_int32(highlight_smoothing, 1,
              "--highlights: S, U, V averaged over (2N+1)^2 valid pixels before the share is "
              "taken (noise in the small chroma of teeth); 0: per pixel.");
@@ -193,12 +203,28 @@ int RunPhotos() {
   HighlightOptions highlight;
   highlight.threshold = FLAGS_highlight_threshold;
   highlight.smoothing_radius = FLAGS_highlight_smoothing;
+  highlight.window_radius = FLAGS_highlight_window;
+  highlight.min_chroma = FLAGS_highlight_min_chroma;
   std::vector<Image> masks;
   const std::vector<std::string> mask_files = SplitList(FLAGS_masks);
   if (FLAGS_highlights) {
     if (!(highlight.threshold > 0 && highlight.threshold < 1)) {
       return Fail("--highlight_threshold=" + std::to_string(FLAGS_highlight_threshold) +
                   ": must be in (0, 1) (a share of the pixel's S)");
+    }
+    if (FLAGS_highlight_method == "auto") {
+      highlight.method = HighlightMethod::kAuto;
+    } else if (FLAGS_highlight_method == "suv") {
+      highlight.method = HighlightMethod::kSuv;
+    } else if (FLAGS_highlight_method == "spatial") {
+      highlight.method = HighlightMethod::kSpatial;
+    } else {
+      return Fail("--highlight_method=" + FLAGS_highlight_method +
+                  ": expected auto, suv or spatial");
+    }
+    if (highlight.window_radius < 1) {
+      return Fail("--highlight_window=" + std::to_string(FLAGS_highlight_window) +
+                  ": must be >= 1 (the opening's half-width in pixels)");
     }
     if (!FLAGS_light_scene.empty()) {
       if (!LightColorFromScene(FLAGS_light_scene, FLAGS_light, &highlight.light_color, &error)) {
@@ -277,10 +303,14 @@ int RunPhotos() {
       return Fail(error, 1);
     }
     std::fprintf(stderr,
-                 "ivory_prepare: %s: %d highlight pixels of %d valid (diffuse ratio k = %.4g) -> "
-                 "%s, %s\n",
+                 "ivory_prepare: %s: %d highlight pixels of %d valid (diffuse ratio k = %.4g; "
+                 "%s) -> %s, %s\n",
                  p.source.c_str(), result.highlight_pixels, result.valid_pixels_in,
-                 result.diffuse_ratio, mask_png.c_str(), check_png.c_str());
+                 result.diffuse_ratio,
+                 result.used_suv && result.used_spatial ? "SUV and spatial shares"
+                 : result.used_suv                      ? "SUV share"
+                                                        : "spatial share",
+                 mask_png.c_str(), check_png.c_str());
   }
   return 0;
 }
