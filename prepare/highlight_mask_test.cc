@@ -6,6 +6,7 @@
 
 #include <Eigen/LU>
 #include <algorithm>
+#include <cmath>
 #include <cstdio>
 
 #include "render/renderer.h"
@@ -53,6 +54,49 @@ TEST(HighlightTest, SpecularShareOfSyntheticPixels) {
   EXPECT_EQ(result.valid.at(8, 0, 0), 0.f);
   EXPECT_EQ(result.valid.at(7, 0, 0), 0.f);  // a highlight: invalid
   EXPECT_EQ(result.valid.at(2, 0, 0), 1.f);
+}
+
+// A grey photo (no chroma: the SUV share cannot work) of a smooth dome of shading on a disc
+// mask, and a compact highlight: the spatial share finds the highlight and nothing else, the
+// dark rim included, and the pixels outside the mask never enter the tooth's estimate (a bright
+// or black background gives the same mask).
+TEST(HighlightTest, SpatialShareFindsACompactHighlightOnAGreyDome) {
+  const int size = 48;
+  const double radius = 20, cx = 24, cy = 24, hx = 30, hy = 18;
+  Image mask(size, size, 1);
+  auto photo = [&](float background) {
+    Image p(size, size, 3);
+    for (int y = 0; y < size; ++y) {
+      for (int x = 0; x < size; ++x) {
+        const double r2 = (x - cx) * (x - cx) + (y - cy) * (y - cy);
+        const bool in = r2 < radius * radius;
+        mask.at(x, y, 0) = in ? 1.f : 0.f;
+        const double shade = 0.2 + 0.6 * (1 - r2 / (radius * radius));
+        const double spec = std::exp(-((x - hx) * (x - hx) + (y - hy) * (y - hy)) / 2.0);
+        for (int c = 0; c < 3; ++c) p.at(x, y, c) = in ? float(shade + spec) : background;
+      }
+    }
+    return p;
+  };
+  HighlightResult dark, bright;
+  std::string error;
+  ASSERT_TRUE(DetectHighlights(photo(0.f), &mask, HighlightOptions(), &dark, &error)) << error;
+  ASSERT_TRUE(DetectHighlights(photo(5.f), &mask, HighlightOptions(), &bright, &error)) << error;
+  EXPECT_FALSE(dark.used_suv);  // grey: no chroma to trust
+  EXPECT_TRUE(dark.used_spatial);
+  EXPECT_EQ(dark.highlights.pixels, bright.highlights.pixels);
+  int far_flagged = 0;
+  for (int y = 0; y < size; ++y) {
+    for (int x = 0; x < size; ++x) {
+      const double d2 = (x - hx) * (x - hx) + (y - hy) * (y - hy);
+      if (d2 <= 1) {
+        EXPECT_EQ(dark.highlights.at(x, y, 0), 1.f) << x << "," << y;
+      }
+      far_flagged += d2 > 9 && dark.highlights.at(x, y, 0) != 0.f;
+    }
+  }
+  EXPECT_EQ(far_flagged, 0);
+  EXPECT_GT(dark.highlight_pixels, 4);
 }
 
 // On ivory's own renders: the beauty pass (GGX highlights of the point light) against the image
