@@ -5,6 +5,11 @@
 
 namespace ivory {
 
+int RenderTileCount(int width, int height) {
+  return ((width + kRenderTileSize - 1) / kRenderTileSize) *
+         ((height + kRenderTileSize - 1) / kRenderTileSize);
+}
+
 std::unique_ptr<Renderer> Renderer::Create(const Scene& scene, std::string* error) {
   if (scene.cameras.empty()) {
     *error = "the scene has no cameras: nothing to render";

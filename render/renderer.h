@@ -13,6 +13,17 @@
 
 namespace ivory {
 
+// The passes trace an image in square tiles of this many pixels, numbered row-major over the
+// image (the last row and column of tiles may be partial); a pass can be limited to a range of
+// them (RenderOptions::first_tile), which the distributed solve shares out.
+constexpr int kRenderTileSize = 16;
+int RenderTileCount(int width, int height);
+// The tile of pixel (x, y) of an image `width` pixels wide.
+inline int RenderTileOf(int x, int y, int width) {
+  return (y / kRenderTileSize) * ((width + kRenderTileSize - 1) / kRenderTileSize) +
+         x / kRenderTileSize;
+}
+
 struct RenderOptions {
   int spp = 0;          // samples per pixel; 0: the scene's render.spp
   int max_depth = -1;   // scattering vertices; -1: the scene's render.max_depth
@@ -33,6 +44,10 @@ struct RenderOptions {
   // function of every parameter.
   bool fixed_proposal = false;
   double proposal_sigma_t = 0.5;  // 1/mm
+  // Only tiles first_tile <= t < end_tile are traced (end_tile -1: to the last); the other
+  // pixels stay zero and add no gradient. Each pixel's estimate does not depend on the range.
+  int first_tile = 0;
+  int end_tile = -1;
   // Called from the rendering threads, serialised, after each finished tile.
   std::function<void(int tiles_done, int tiles_total)> progress;
   // Called on the tracing thread as each tile begins, outside any lock (instrumentation: the

@@ -31,7 +31,29 @@ constexpr double kRayEpsilon = 1e-4;
 constexpr int kMaxBoundaryEvents = 1024;
 // The sigmoid blend is cut off at |q| = 8 s (ARCHITECTURE.md §3).
 constexpr double kBlendCutoff = 8.0;
-constexpr int kTileSize = 16;
+constexpr int kTileSize = kRenderTileSize;
+
+// The tiles [first, end) that a pass traces (RenderOptions::first_tile, end_tile).
+std::pair<int, int> TileRange(const Camera& camera, const RenderOptions& options) {
+  const int num_tiles = RenderTileCount(camera.width, camera.height);
+  const int end = options.end_tile < 0 ? num_tiles : options.end_tile;
+  CHECK(options.first_tile >= 0 && options.first_tile <= end && end <= num_tiles)
+      << "tiles [" << options.first_tile << ", " << options.end_tile << ") of " << num_tiles;
+  return {options.first_tile, end};
+}
+
+// Pixels in the tiles that a pass traces.
+uint64_t TracedPixels(const Camera& camera, const RenderOptions& options) {
+  const auto [first, end] = TileRange(camera, options);
+  const int tiles_x = (camera.width + kTileSize - 1) / kTileSize;
+  uint64_t pixels = 0;
+  for (int tile = first; tile < end; ++tile) {
+    const int x0 = (tile % tiles_x) * kTileSize, y0 = (tile / tiles_x) * kTileSize;
+    pixels +=
+        uint64_t(std::min(kTileSize, camera.width - x0)) * std::min(kTileSize, camera.height - y0);
+  }
+  return pixels;
+}
 
 double Sigmoid(double x) { return 1.0 / (1.0 + std::exp(-x)); }
 constexpr double kIsotropicPdf = 1.0 / (4.0 * kPi);
@@ -762,8 +784,8 @@ void VolumePathTracer::ForEachPixelInTiles(const Camera& camera, const RenderOpt
                                            PixelFn&& trace_pixel, TileLog* tiles,
                                            const std::function<void(int)>& end_of_tile) const {
   const int tiles_x = (camera.width + kTileSize - 1) / kTileSize;
-  const int tiles_y = (camera.height + kTileSize - 1) / kTileSize;
-  const int num_tiles = tiles_x * tiles_y;
+  const int num_tiles = RenderTileCount(camera.width, camera.height);
+  const auto [first_tile, end_tile] = TileRange(camera, options);
   tiles->rays.assign(num_tiles, 0);
   tiles->thread.assign(num_tiles, std::thread::id());
   std::mutex progress_mutex;
@@ -782,14 +804,14 @@ void VolumePathTracer::ForEachPixelInTiles(const Camera& camera, const RenderOpt
     if (end_of_tile) end_of_tile(tile);
     if (options.progress) {
       std::lock_guard<std::mutex> lock(progress_mutex);
-      options.progress(++tiles_done, num_tiles);
+      options.progress(++tiles_done, end_tile - first_tile);
     }
   };
   const int threads =
       options.threads > 0 ? options.threads : tbb::this_task_arena::max_concurrency();
   tbb::task_arena arena(threads);
   arena.execute([&] {
-    tbb::parallel_for(tbb::blocked_range<int>(0, num_tiles, 1),
+    tbb::parallel_for(tbb::blocked_range<int>(first_tile, end_tile, 1),
                       [&](const tbb::blocked_range<int>& range) {
                         for (int t = range.begin(); t != range.end(); ++t) render_tile(t);
                       });
@@ -811,7 +833,10 @@ void FillStats(const std::chrono::steady_clock::time_point& start, uint64_t path
   stats->paths = paths;
   stats->rays = 0;
   for (uint64_t r : tiles.rays) stats->rays += r;
-  std::vector<std::thread::id> threads = tiles.thread;
+  std::vector<std::thread::id> threads;  // of the tiles traced (the others keep the null id)
+  for (const std::thread::id& id : tiles.thread) {
+    if (id != std::thread::id()) threads.push_back(id);
+  }
   std::sort(threads.begin(), threads.end());
   stats->threads_used =
       static_cast<int>(std::unique(threads.begin(), threads.end()) - threads.begin());
@@ -863,7 +888,7 @@ std::vector<Rgb> VolumePathTracer::RenderRadiance(int camera_index, int light_in
   };
   TileLog tile_log;
   ForEachPixelInTiles(camera, options, trace_pixel, &tile_log, nullptr);
-  FillStats(start, uint64_t(camera.width) * camera.height * options.spp, tile_log, stats);
+  FillStats(start, TracedPixels(camera, options) * options.spp, tile_log, stats);
   return image;
 }
 
@@ -889,9 +914,8 @@ void VolumePathTracer::RenderGradient(int camera_index, int light_index,
   // the lists are summed in tile order, so the result does not depend on the thread count.
   tbb::enumerable_thread_specific<GradientAccumulator> accumulators(
       [&] { return GradientAccumulator(layout.size()); });
-  const int num_tiles =
-      ((camera.width + kTileSize - 1) / kTileSize) * ((camera.height + kTileSize - 1) / kTileSize);
-  std::vector<std::vector<std::pair<int, double>>> tile_gradients(num_tiles);
+  std::vector<std::vector<std::pair<int, double>>> tile_gradients(
+      RenderTileCount(camera.width, camera.height));
 
   auto trace_pixel = [&](int x, int y, uint64_t* rays) {
     const Rgb& w = adjoint[size_t(y) * camera.width + x];
@@ -911,7 +935,7 @@ void VolumePathTracer::RenderGradient(int camera_index, int light_index,
   for (const auto& tile : tile_gradients) {
     for (const auto& [index, value] : tile) (*gradient)[index] += value;
   }
-  FillStats(start, uint64_t(camera.width) * camera.height * options.spp, tile_log, stats);
+  FillStats(start, TracedPixels(camera, options) * options.spp, tile_log, stats);
 }
 
 std::vector<std::vector<Rgb>> VolumePathTracer::RenderAlbedoPowers(

@@ -8,7 +8,9 @@
 #include <set>
 #include <thread>
 
+#include "data/scene_parameters.h"
 #include "render/renderer.h"
+#include "render/volume_path_tracer.h"
 #include "tests/test_scenes.h"
 
 namespace ivory {
@@ -81,6 +83,69 @@ TEST(RenderSmokeTest, TwoThreadRenderRunsOnTwoThreads) {
   RenderStats one;
   renderer->Render(0, 0, options, &one);
   EXPECT_EQ(one.threads_used, 1);
+}
+
+// A pass limited to a range of tiles (the distributed solve's chunks of a large photo) traces
+// exactly those pixels, each as the whole-image pass does: the chunks' images put together are
+// the whole image bit for bit, and a chunk's gradient is the whole pass's gradient with the
+// adjoint zero outside the chunk, bit for bit (the tiles' sums in the same order).
+TEST(RenderSmokeTest, TileRangesTraceTheirPixelsAsTheWholeImageDoes) {
+  Scene scene = SphereToothScene();
+  scene.cameras[0] = LookAtCamera("c", {0, 0, 60}, 40, 36, 120);  // 3 x 3 tiles, partial edges
+  ASSERT_EQ(RenderTileCount(40, 36), 9);
+  EXPECT_EQ(RenderTileOf(39, 35, 40), 8);
+  EXPECT_EQ(RenderTileOf(16, 0, 40), 1);
+  EXPECT_EQ(RenderTileOf(0, 16, 40), 3);
+  const VolumePathTracer tracer(scene);
+  const ParameterLayout layout = LayoutOf(scene);
+  RenderOptions options;
+  options.threads = 2;
+  const std::vector<Rgb> whole = tracer.RenderRadiance(0, 0, options);
+  std::vector<Rgb> adjoint(whole.size());
+  for (size_t p = 0; p < whole.size(); ++p) adjoint[p] = whole[p] - Rgb::Constant(0.05);
+  std::vector<double> whole_gradient(layout.size(), 0.0);
+  tracer.RenderGradient(0, 0, adjoint, layout, options, GradientPassOptions(), &whole_gradient);
+  std::vector<Rgb> joined(whole.size(), Rgb::Zero());
+  std::vector<double> summed(layout.size(), 0.0);
+  const std::vector<std::pair<int, int>> chunks = {{0, 2}, {2, 7}, {7, 9}};
+  for (const auto& [first, end] : chunks) {
+    options.first_tile = first;
+    options.end_tile = end;
+    RenderStats stats;
+    const std::vector<Rgb> part = tracer.RenderRadiance(0, 0, options, &stats);
+    uint64_t pixels = 0;
+    std::vector<Rgb> masked(adjoint.size(), Rgb::Zero());
+    for (int y = 0; y < 36; ++y) {
+      for (int x = 0; x < 40; ++x) {
+        const size_t p = size_t(y) * 40 + x;
+        const int tile = RenderTileOf(x, y, 40);
+        if (tile >= first && tile < end) {
+          ++pixels;
+          EXPECT_TRUE((part[p] == whole[p]).all()) << "pixel " << x << ", " << y;
+          joined[p] = part[p];
+          masked[p] = adjoint[p];
+        } else {
+          EXPECT_TRUE((part[p] == 0).all()) << "pixel " << x << ", " << y << " outside the range";
+        }
+      }
+    }
+    EXPECT_EQ(stats.paths, pixels * scene.render.spp);
+    std::vector<double> chunk(layout.size(), 0.0), reference(layout.size(), 0.0);
+    tracer.RenderGradient(0, 0, adjoint, layout, options, GradientPassOptions(), &chunk);
+    RenderOptions all = options;
+    all.first_tile = 0;
+    all.end_tile = -1;
+    tracer.RenderGradient(0, 0, masked, layout, all, GradientPassOptions(), &reference);
+    EXPECT_EQ(chunk, reference) << "tiles [" << first << ", " << end << ")";
+    for (int i = 0; i < layout.size(); ++i) summed[i] += chunk[i];
+  }
+  for (size_t p = 0; p < whole.size(); ++p) EXPECT_TRUE((joined[p] == whole[p]).all()) << p;
+  double norm = 0;
+  for (double g : whole_gradient) norm = std::max(norm, std::abs(g));
+  ASSERT_GT(norm, 0);
+  for (int i = 0; i < layout.size(); ++i) {
+    EXPECT_NEAR(summed[i], whole_gradient[i], 1e-12 * norm) << layout.name(i);
+  }
 }
 
 }  // namespace
