@@ -96,6 +96,117 @@ double BatchSumStandardError(const std::array<double, kLossBatches>& batches) {
   return std::sqrt(kLossBatches * ss / (kLossBatches - 1));
 }
 
+int SceneEvaluator::NumChunks(int photo) const {
+  const Camera& camera = scene_->cameras[scene_->images[photo].camera_index];
+  const int tiles = RenderTileCount(camera.width, camera.height);
+  if (options_.chunk_tiles <= 0 || tiles <= options_.chunk_tiles) return 1;
+  return (tiles + options_.chunk_tiles - 1) / options_.chunk_tiles;
+}
+
+std::pair<int, int> SceneEvaluator::ChunkTiles(int photo, int chunk) const {
+  const Camera& camera = scene_->cameras[scene_->images[photo].camera_index];
+  const int tiles = RenderTileCount(camera.width, camera.height);
+  const int chunks = NumChunks(photo);
+  CHECK(chunk >= 0 && chunk < chunks) << "chunk " << chunk << " of " << chunks;
+  if (chunks == 1) return {0, tiles};
+  const int first = chunk * options_.chunk_tiles;
+  return {first, std::min(tiles, first + options_.chunk_tiles)};
+}
+
+PhotoEvaluation SceneEvaluator::EvaluateChunk(int index, int chunk, bool gradient,
+                                              bool keep_render) const {
+  const Photo& photo = scene_->images[index];
+  CHECK(!photo.image.pixels.empty()) << "photo " << photo.file << " is not loaded";
+  const int width = photo.image.width, height = photo.image.height;
+  const auto [first_tile, end_tile] = ChunkTiles(index, chunk);
+  RenderOptions render = options_.render;
+  render.first_tile = first_tile;
+  render.end_tile = end_tile;
+  PhotoEvaluation result;
+  const std::vector<Rgb> rendered =
+      tracer_->RenderRadiance(photo.camera_index, photo.light_index, render, &result.image_stats);
+  CHECK_EQ(rendered.size(), size_t(width) * height) << "photo " << photo.file;
+  const bool whole = first_tile == 0 && end_tile == RenderTileCount(width, height);
+  std::vector<Rgb> adjoint(rendered.size(), Rgb::Zero());
+  double sum = 0;
+  for (int y = 0; y < height; ++y) {
+    for (int x = 0; x < width; ++x) {
+      if (!whole) {
+        const int tile = RenderTileOf(x, y, width);
+        if (tile < first_tile || tile >= end_tile) continue;
+      }
+      const size_t p = size_t(y) * width + x;
+      if (keep_render) result.rendered.push_back(rendered[p]);
+      if (!photo.mask.pixels.empty() && photo.mask.pixels[p] == 0) continue;
+      const Rgb ref(photo.image.pixels[3 * p], photo.image.pixels[3 * p + 1],
+                    photo.image.pixels[3 * p + 2]);
+      const Rgb diff = rendered[p] - ref;
+      const double term = diff.square().sum();
+      sum += term;
+      result.batch_loss[p % kLossBatches] += term / normaliser_;
+      adjoint[p] = 2.0 * diff / normaliser_;
+    }
+  }
+  result.loss = sum / normaliser_;
+  if (gradient) {
+    std::vector<double> physical(layout_.size(), 0.0);
+    RenderOptions grad_options = render;
+    if (options_.gradient_spp > 0) grad_options.spp = options_.gradient_spp;
+    GradientPassOptions gopts;
+    gopts.reuse_image_samples = options_.reuse_image_samples;
+    gopts.dentin_interface_term = options_.dentin_interface_term;
+    tracer_->RenderGradient(photo.camera_index, photo.light_index, adjoint, layout_, grad_options,
+                            gopts, &physical, &result.gradient_stats);
+    result.gradient_physical = std::move(physical);
+  }
+  return result;
+}
+
+namespace {
+
+void AddStats(const RenderStats& s, RenderStats* total) {
+  total->seconds += s.seconds;
+  total->paths += s.paths;
+  total->rays += s.rays;
+  total->threads_used = std::max(total->threads_used, s.threads_used);
+}
+
+}  // namespace
+
+PhotoEvaluation SceneEvaluator::CombineChunks(int index, std::vector<PhotoEvaluation> chunks,
+                                              bool gradient, bool keep_render) const {
+  CHECK_EQ(static_cast<int>(chunks.size()), NumChunks(index)) << "photo " << index;
+  std::vector<Rgb> rendered;
+  if (keep_render && chunks.size() > 1) {
+    // The chunks' pixels, each chunk's in row-major order, back in their places.
+    const Photo& photo = scene_->images[index];
+    const int width = photo.image.width, height = photo.image.height;
+    rendered.assign(size_t(width) * height, Rgb::Zero());
+    std::vector<size_t> next(chunks.size(), 0);
+    for (int y = 0; y < height; ++y) {
+      for (int x = 0; x < width; ++x) {
+        const int c = RenderTileOf(x, y, width) / options_.chunk_tiles;
+        rendered[size_t(y) * width + x] = chunks[c].rendered[next[c]++];
+      }
+    }
+  }
+  // The first chunk's sums are the start, so that a photo of one chunk is that chunk exactly.
+  PhotoEvaluation out = std::move(chunks[0]);
+  for (size_t c = 1; c < chunks.size(); ++c) {
+    const PhotoEvaluation& e = chunks[c];
+    out.loss += e.loss;
+    for (int b = 0; b < kLossBatches; ++b) out.batch_loss[b] += e.batch_loss[b];
+    for (size_t i = 0; i < e.gradient_physical.size(); ++i) {
+      out.gradient_physical[i] += e.gradient_physical[i];
+    }
+    AddStats(e.image_stats, &out.image_stats);
+    AddStats(e.gradient_stats, &out.gradient_stats);
+  }
+  if (!rendered.empty()) out.rendered = std::move(rendered);
+  if (gradient) out.gradient_u = ChainToUnconstrained(out.gradient_physical, u_, layout_);
+  return out;
+}
+
 PhotoEvaluation SceneEvaluator::EvaluatePhoto(int index, bool gradient, bool keep_render) const {
   if (!keep_render) {
     const auto stored = stored_.find(index);
@@ -105,38 +216,11 @@ PhotoEvaluation SceneEvaluator::EvaluatePhoto(int index, bool gradient, bool kee
       return e;
     }
   }
-  const Photo& photo = scene_->images[index];
-  CHECK(!photo.image.pixels.empty()) << "photo " << photo.file << " is not loaded";
-  PhotoEvaluation result;
-  const std::vector<Rgb> rendered = tracer_->RenderRadiance(photo.camera_index, photo.light_index,
-                                                            options_.render, &result.image_stats);
-  std::vector<Rgb> adjoint(rendered.size(), Rgb::Zero());
-  double sum = 0;
-  for (size_t p = 0; p < rendered.size(); ++p) {
-    if (!photo.mask.pixels.empty() && photo.mask.pixels[p] == 0) continue;
-    const Rgb ref(photo.image.pixels[3 * p], photo.image.pixels[3 * p + 1],
-                  photo.image.pixels[3 * p + 2]);
-    const Rgb diff = rendered[p] - ref;
-    const double term = diff.square().sum();
-    sum += term;
-    result.batch_loss[p % kLossBatches] += term / normaliser_;
-    adjoint[p] = 2.0 * diff / normaliser_;
+  std::vector<PhotoEvaluation> chunks;
+  for (int c = 0; c < NumChunks(index); ++c) {
+    chunks.push_back(EvaluateChunk(index, c, gradient, keep_render));
   }
-  result.loss = sum / normaliser_;
-  if (gradient) {
-    std::vector<double> physical(layout_.size(), 0.0);
-    RenderOptions grad_options = options_.render;
-    if (options_.gradient_spp > 0) grad_options.spp = options_.gradient_spp;
-    GradientPassOptions gopts;
-    gopts.reuse_image_samples = options_.reuse_image_samples;
-    gopts.dentin_interface_term = options_.dentin_interface_term;
-    tracer_->RenderGradient(photo.camera_index, photo.light_index, adjoint, layout_, grad_options,
-                            gopts, &physical, &result.gradient_stats);
-    result.gradient_u = ChainToUnconstrained(physical, u_, layout_);
-    result.gradient_physical = std::move(physical);
-  }
-  if (keep_render) result.rendered = rendered;
-  return result;
+  return CombineChunks(index, std::move(chunks), gradient, keep_render);
 }
 
 namespace {
@@ -196,18 +280,27 @@ std::vector<PhotoEvaluation> SceneEvaluator::EvaluatePhotos(const std::vector<in
   std::vector<int> missing;
   for (int photo : photos) {
     const auto stored = stored_.find(photo);
-    if (keep_render || stored == stored_.end() || (gradient && stored->second.gradient_u.empty())) {
+    const bool listed = std::find(missing.begin(), missing.end(), photo) != missing.end();
+    if (!listed && (keep_render || stored == stored_.end() ||
+                    (gradient && stored->second.gradient_u.empty()))) {
       missing.push_back(photo);
     }
   }
-  const std::vector<std::vector<double>> messages = ProcessGroup::World().GatherItems(
-      static_cast<int>(missing.size()),
-      [&](int k) { return Pack(EvaluatePhoto(missing[k], gradient, keep_render)); });
+  // The items shared out: every chunk of every missing photo, photo by photo.
+  std::vector<std::pair<int, int>> items;  // (photo, chunk)
+  for (int photo : missing) {
+    for (int c = 0; c < NumChunks(photo); ++c) items.emplace_back(photo, c);
+  }
+  const std::vector<std::vector<double>> messages =
+      ProcessGroup::World().GatherItems(static_cast<int>(items.size()), [&](int k) {
+        return Pack(EvaluateChunk(items[k].first, items[k].second, gradient, keep_render));
+      });
   std::map<int, PhotoEvaluation> fresh;
-  for (size_t k = 0; k < missing.size(); ++k) {
-    PhotoEvaluation e = Unpack(messages[k]);
-    if (gradient) e.gradient_u = ChainToUnconstrained(e.gradient_physical, u_, layout_);
-    fresh[missing[k]] = std::move(e);
+  for (size_t k = 0; k < items.size();) {
+    const int photo = items[k].first;
+    std::vector<PhotoEvaluation> chunks;
+    for (; k < items.size() && items[k].first == photo; ++k) chunks.push_back(Unpack(messages[k]));
+    fresh[photo] = CombineChunks(photo, std::move(chunks), gradient, keep_render);
   }
   std::vector<PhotoEvaluation> out;
   for (int photo : photos) {

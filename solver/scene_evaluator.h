@@ -30,6 +30,12 @@ struct SceneEvaluatorOptions {
   // dentin weights' derivatives and costs up to 2x the pass, so a fit that holds the shape turns
   // it off (PhotoProblem::SetFitGroups).
   bool dentin_interface_term = true;
+  // A photo of more than this many render tiles (kRenderTileSize squares) is evaluated in
+  // chunks of this many, contiguous in the renderer's tile order, and the processes of a
+  // distributed solve share the chunks out (a few large photos then still keep every process
+  // busy). The chunks' sums are added in chunk order, so a fit depends on this value (at the
+  // level of rounding) but not on the process or thread count. 0: one chunk per photo.
+  int chunk_tiles = 256;
 };
 
 // The loss is also summed in this many interleaved pixel batches (pixel p in batch p mod K):
@@ -69,6 +75,9 @@ class SceneEvaluator {
   void set_seed(uint64_t seed);
   void set_spp(int spp);
 
+  // Chunks of a photo (SceneEvaluatorOptions::chunk_tiles): at least 1.
+  int NumChunks(int photo) const;
+
   // Current unconstrained variables, and setting them (the scene's media and surfaces follow;
   // dentin meshes are deformed and refit only when their weights change). Not thread-safe.
   std::vector<double> Unconstrained() const;
@@ -79,8 +88,9 @@ class SceneEvaluator {
   // result is returned (not with keep_render).
   PhotoEvaluation EvaluatePhoto(int photo, bool gradient, bool keep_render = false) const;
 
-  // Collective over ProcessGroup::World(): EvaluatePhoto of every photo of `photos`, each
-  // rendered by one process (the owner of its position in the list) and the results exchanged,
+  // Collective over ProcessGroup::World(): EvaluatePhoto of every photo of `photos`, each chunk
+  // of each photo rendered by one process (the owner of its position in the list of the
+  // photos' chunks, SceneEvaluatorOptions::chunk_tiles) and the results exchanged,
   // so that every process returns all of them, bit for bit what one process computes. Without
   // keep_render the results are also stored for EvaluatePhoto (the cost functions that Ceres
   // calls after PrepareForEvaluation), and photos already stored are not rendered again.
@@ -89,6 +99,15 @@ class SceneEvaluator {
 
  private:
   void ForgetEvaluations() const { stored_.clear(); }
+  // The render tiles [first, end) of a chunk of a photo.
+  std::pair<int, int> ChunkTiles(int photo, int chunk) const;
+  // One chunk of a photo: its pixels' loss terms (batches by the pixel's index in the whole
+  // photo), the gradient of those terms (physical only), and its pixels' renders in row-major
+  // order when requested.
+  PhotoEvaluation EvaluateChunk(int photo, int chunk, bool gradient, bool keep_render) const;
+  // The chunks of a photo, in chunk order, as one evaluation (∂ρ_i/∂u included).
+  PhotoEvaluation CombineChunks(int photo, std::vector<PhotoEvaluation> chunks, bool gradient,
+                                bool keep_render) const;
 
   SceneEvaluatorOptions options_;
   std::unique_ptr<Scene> scene_;  // stable address: the tracer refers to it

@@ -107,5 +107,52 @@ TEST(DistributedEvaluationTest, StoredResultsFollowTheState) {
   ExpectSame(stored.EvaluatePhoto(0, false), fresh.EvaluatePhoto(0, false), false);
 }
 
+// Photos of more tiles than SceneEvaluatorOptions::chunk_tiles are evaluated chunk by chunk (the
+// items that the processes share out): the renders are the whole photo's bit for bit, the loss,
+// its batches and the gradient equal the whole photo's to rounding (the chunks' sums added in
+// chunk order), and EvaluatePhotos returns EvaluatePhoto's chunked result bit for bit.
+TEST(DistributedEvaluationTest, ChunksOfAPhotoAddUpToTheWholePhoto) {
+  Scene scene = TwoPhotoScene();
+  scene.cameras[0] = testing::LookAtCamera("c", {0, 0, 60}, 40, 36, 120);  // 3 x 3 tiles
+  for (Photo& photo : scene.images) {
+    photo.image = Image(40, 36, 3);
+    for (float& v : photo.image.pixels) v = 0.05f;
+    photo.mask = Image(40, 36, 1);
+    for (int p = 0; p < 40 * 36; ++p) photo.mask.pixels[p] = p % 7 == 3 ? 0.f : 1.f;
+  }
+  SceneEvaluatorOptions whole_options = Options();
+  whole_options.chunk_tiles = 0;
+  const SceneEvaluator whole(scene, whole_options);
+  EXPECT_EQ(whole.NumChunks(0), 1);
+  for (int chunk_tiles : {4, 1}) {
+    SceneEvaluatorOptions options = Options();
+    options.chunk_tiles = chunk_tiles;
+    const SceneEvaluator chunked(scene, options), shared(scene, options);
+    EXPECT_EQ(chunked.NumChunks(1), chunk_tiles == 4 ? 3 : 9);
+    const std::vector<PhotoEvaluation> all = shared.EvaluatePhotos({0, 1}, true);
+    for (int i = 0; i < 2; ++i) {
+      const PhotoEvaluation a = whole.EvaluatePhoto(i, true, true);
+      const PhotoEvaluation b = chunked.EvaluatePhoto(i, true, true);
+      ASSERT_EQ(a.rendered.size(), b.rendered.size());
+      for (size_t p = 0; p < a.rendered.size(); ++p) {
+        for (int c = 0; c < 3; ++c) ASSERT_TRUE(SameBits(a.rendered[p][c], b.rendered[p][c])) << p;
+      }
+      EXPECT_NEAR(b.loss, a.loss, 1e-13 * a.loss);
+      for (int k = 0; k < kLossBatches; ++k) {
+        EXPECT_NEAR(b.batch_loss[k], a.batch_loss[k], 1e-13 * a.loss) << k;
+      }
+      double norm = 0;
+      for (double g : a.gradient_u) norm = std::max(norm, std::abs(g));
+      ASSERT_GT(norm, 0);
+      for (size_t j = 0; j < a.gradient_u.size(); ++j) {
+        EXPECT_NEAR(b.gradient_u[j], a.gradient_u[j], 1e-12 * norm) << j;
+      }
+      EXPECT_EQ(b.image_stats.paths, a.image_stats.paths);
+      EXPECT_EQ(b.gradient_stats.paths, a.gradient_stats.paths);
+      ExpectSame(all[i], b, true);
+    }
+  }
+}
+
 }  // namespace
 }  // namespace ivory
