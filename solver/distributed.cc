@@ -6,6 +6,9 @@
 #include <mpi.h>
 #endif
 
+#include <unistd.h>
+
+#include <cstdio>
 #include <cstdlib>
 #include <limits>
 
@@ -91,6 +94,35 @@ bool ProcessGroup::RootsValue(bool value) const {
   }
 #endif
   return value;
+}
+
+bool ProcessGroup::AllSucceeded(bool ok, std::string* error) const {
+  if (size_ == 1) return ok;
+  int failed = ok ? 0 : 1;
+#ifdef IVORY_HAVE_MPI
+  const int mine = failed;
+  MPI_Allreduce(&mine, &failed, 1, MPI_INT, MPI_SUM, MPI_COMM_WORLD);
+#endif
+  if (failed == 0) return true;
+  if (failed == size_) return false;  // the same failure everywhere: the root reports its own
+  if (!ok && !root()) {
+    char host[256] = "?";
+    gethostname(host, sizeof(host) - 1);
+    std::fprintf(stderr, "process %d of %d (on %s): %s\n", rank_, size_, host, error->c_str());
+    std::fflush(stderr);
+  }
+  const std::string others = std::to_string(ok ? failed : failed - 1) + " of the other " +
+                             std::to_string(size_ - 1) + " process(es)";
+  if (root()) {
+    *error = ok ? others +
+                      " failed where process 0 did not (each says why on stderr): every "
+                      "process reads the scene, its photos and --out, so a file missing or "
+                      "different on one machine does this"
+                : *error + " (and " + others + ")";
+  } else if (ok) {
+    *error = "another process failed";
+  }
+  return false;
 }
 
 MpiSession::MpiSession(int* argc, char*** argv) {

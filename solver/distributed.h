@@ -11,6 +11,7 @@
 
 #include <cstdint>
 #include <functional>
+#include <string>
 #include <vector>
 
 namespace ivory {
@@ -38,6 +39,11 @@ class ProcessGroup {
   int MaxOverProcesses(int value) const;
   // Collective: the root's `value` on every process (e.g. whether its write succeeded).
   bool RootsValue(bool value) const;
+  // Collective: whether `ok` holds on every process. Every process reads the inputs, so one can
+  // fail where the others do not (a file missing on one machine). Then each failing process
+  // but the root prints its `*error` to stderr with its rank and host (no other process could
+  // report it), and the root's `*error` names how many failed; false on every process.
+  bool AllSucceeded(bool ok, std::string* error) const;
 
   // Doubles this process has received from others in GatherItems calls so far.
   uint64_t doubles_received() const { return doubles_received_; }

@@ -297,19 +297,23 @@ bool FitSession::Run(bool* interrupted, std::string* error) {
   }
   if (options_.resume) {
     const std::string path = options_.out_dir + "/solver_state.json";
-    if (!ReadSolverState(path, &state_, error)) return false;
-    if (state_.optimizer != OptimizerName(options_.optimizer)) {
-      *error = path + ": optimizer: the run to resume used '" + state_.optimizer +
-               "', not --optimizer=" + OptimizerName(options_.optimizer);
-      return false;
-    }
-    if (static_cast<int>(state_.u.size()) != evaluator_->layout().size()) {
-      *error = path + ": u has " + std::to_string(state_.u.size()) + " values; the scene has " +
-               std::to_string(evaluator_->layout().size()) + " parameters";
-      return false;
-    }
+    auto read_state = [&] {
+      if (!ReadSolverState(path, &state_, error)) return false;
+      if (state_.optimizer != OptimizerName(options_.optimizer)) {
+        *error = path + ": optimizer: the run to resume used '" + state_.optimizer +
+                 "', not --optimizer=" + OptimizerName(options_.optimizer);
+        return false;
+      }
+      if (static_cast<int>(state_.u.size()) != evaluator_->layout().size()) {
+        *error = path + ": u has " + std::to_string(state_.u.size()) + " values; the scene has " +
+                 std::to_string(evaluator_->layout().size()) + " parameters";
+        return false;
+      }
+      return LoadConvergenceCsv(error);
+    };
+    // Every process reads the checkpoint (on a cluster, --out must be shared).
+    if (!group.AllSucceeded(read_state(), error)) return false;
     seconds_at_start_ = state_.seconds;
-    if (!LoadConvergenceCsv(error)) return false;
     LOG(INFO) << "resuming " << path << " at iteration " << state_.iteration << ", stage "
               << state_.stage;
   }

@@ -47,6 +47,10 @@ DEFINE_uint64(seed, 0, "Base random seed (0: the scene's render.seed).");
 DEFINE_int32(threads, 0,
              "Render threads per process (0: every core; under mpirun, the machine's cores "
              "divided by the processes on it). Results do not depend on it.");
+DEFINE_int32(chunk_tiles, ivory::SceneEvaluatorOptions().chunk_tiles,
+             "A photo of more than this many 16x16-pixel tiles is rendered in chunks of this "
+             "many, which mpirun's processes share out (0: whole photos). The fit depends on it "
+             "at the level of rounding only, and not on the process or thread count.");
 DEFINE_int32(max_depth, -1, "Scattering vertices per path (-1: the scene's render.max_depth).");
 DEFINE_string(holdout, "",
               "Photos left out of the fit and reported as held-out error: comma-separated "
@@ -352,6 +356,10 @@ int Main() {
   }
   if (!dump && !standard_errors && FLAGS_out.empty())
     return Fail(kExitBadInput, "--out is required (see --help)");
+  if (FLAGS_chunk_tiles < 0) {
+    return Fail(kExitBadInput, "--chunk_tiles=" + std::to_string(FLAGS_chunk_tiles) +
+                                   ": expected 0 (whole photos) or a tile count");
+  }
   std::string error;
   Optimizer optimizer;
   if (!ParseOptimizer(FLAGS_optimizer, &optimizer, &error)) {
@@ -402,9 +410,8 @@ int Main() {
   if (!FitGroups::Parse(FLAGS_fit, &groups, &error)) return Fail(kExitBadInput, error);
 
   Scene scene;
-  if (!LoadScene(FLAGS_scene, SceneLoadOptions(), &scene, &error)) {
-    return Fail(kExitBadInput, error);
-  }
+  const bool loaded = LoadScene(FLAGS_scene, SceneLoadOptions(), &scene, &error);
+  if (!ProcessGroup::World().AllSucceeded(loaded, &error)) return Fail(kExitBadInput, error);
   if (scene.images.empty()) return Fail(kExitBadInput, FLAGS_scene + ": images: no photos to fit");
   for (const Photo& p : scene.images) {
     if (p.image.pixels.empty()) {
@@ -448,6 +455,7 @@ int Main() {
   eopts.render.threads = FLAGS_threads;
   eopts.render.max_depth = FLAGS_max_depth;
   eopts.gradient_spp = FLAGS_gradient_spp;
+  eopts.chunk_tiles = FLAGS_chunk_tiles;
   SceneEvaluator evaluator(working, eopts);
   if (dump) return DumpGradient(&evaluator, scene);
 

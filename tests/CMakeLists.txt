@@ -19,7 +19,7 @@ set_tests_properties(solve_report_renders_in_a_browser PROPERTIES SKIP_RETURN_CO
 # mpirun -np N ivory_solve against one process, bit for bit (tests/mpi_solve_test.sh: each mode
 # a test; skipped without mpirun). Only in a build with MPI (IVORY_MPI).
 if(IVORY_MPI)
-  foreach(_mode gauss_newton adam paths analyses outputs resume kill stop bad_input)
+  foreach(_mode gauss_newton adam paths analyses outputs resume kill stop chunks bad_input)
     add_test(NAME mpi_solve_${_mode}
              COMMAND ${CMAKE_CURRENT_SOURCE_DIR}/mpi_solve_test.sh ${PROJECT_BINARY_DIR} ${_mode})
     set_tests_properties(mpi_solve_${_mode} PROPERTIES SKIP_RETURN_CODE 77 TIMEOUT 120)

@@ -13,7 +13,10 @@
 #                 `ivory_solve --resume` without MPI then completes with the straight run's bits
 #   stop          SIGUSR1 to mpirun (forwarded to every process) stops the job at one checkpoint,
 #                 exit 130; resumed on 3 processes it ends with the straight run's bits
-#   bad_input     bad flags and a bad scene: exit 2 on every process, one message
+#   chunks        the photos' pixels in chunks of one tile (--chunk_tiles=1: 4 per photo, 12
+#                 items for 3 photos) shared out over 2 and 3 processes: one process's bits
+#   bad_input     bad flags and a bad scene: exit 2 on every process, one message; a photo
+#                 missing on one process only: that process says so, the first says how many
 # Exit 77 (skipped) when mpirun is not installed.
 set -euo pipefail
 build="$1"
@@ -181,6 +184,13 @@ case "$mode" in
     run stopped 3 "${slow[@]}" --resume
     same stopped straight
     ;;
+  chunks)
+    run one 0 --iterations=3 --chunk_tiles=1
+    run two 2 --iterations=3 --chunk_tiles=1
+    run three 3 --iterations=3 --chunk_tiles=1
+    same two one
+    same three one
+    ;;
   bad_input)
     # Every process records its own exit status; each case: arguments, then a word the one
     # message must contain.
@@ -202,6 +212,23 @@ case "$mode" in
       grep "^ivory_solve: " "$work/bad.log" | grep -qF "$word" ||
         { cat "$work/bad.log" >&2; fail "$args: the message does not name '$word'"; }
     done
+    # A photo missing on the machine of process 1 only (its copy of the capture lacks it).
+    cp -r "$work/capture" "$work/node1"
+    rm "$work/node1/photos/center_L01.exr"
+    rm -f "$work"/rc.*
+    status=0
+    timeout 60 mpirun --oversubscribe -np 2 sh -c \
+      "r=\$OMPI_COMM_WORLD_RANK; d=$work/capture; [ \$r = 1 ] && d=$work/node1;
+       \"\$0\" \"\$@\" --scene=\$d/scene.json; s=\$?; echo \$s > $work/rc.\$r; exit \$s" \
+      "$solve" "${common[@]}" --out="$work/bad" > "$work/bad.log" 2>&1 || status=$?
+    [ "$status" -eq 2 ] || { cat "$work/bad.log" >&2; fail "one missing photo: mpirun exit $status"; }
+    for rank in 0 1; do
+      [ "$(cat "$work/rc.$rank" 2> /dev/null)" = 2 ] || fail "missing photo: rank $rank did not exit 2"
+    done
+    grep -q "^process 1 of 2 (on .*center_L01.exr" "$work/bad.log" ||
+      { cat "$work/bad.log" >&2; fail "process 1 did not name the missing photo"; }
+    [ "$(grep -c "^ivory_solve: 1 of the other 1 process(es) failed where process 0 did not" \
+      "$work/bad.log")" -eq 1 ] || { cat "$work/bad.log" >&2; fail "the first process did not say so once"; }
     [ ! -e "$work/bad/fit.json" ] || fail "bad input wrote fit.json"
     ;;
   *)
