@@ -14,8 +14,8 @@
 namespace ivory {
 
 // The passes trace an image in square tiles of this many pixels, numbered row-major over the
-// image (the last row and column of tiles may be partial); a pass can be limited to a range of
-// them (RenderOptions::first_tile), which the distributed solve shares out.
+// image (the last row and column of tiles may be partial); a pass can be limited to every
+// n-th of them (RenderOptions::tile_stride), which the distributed solve shares out.
 constexpr int kRenderTileSize = 16;
 int RenderTileCount(int width, int height);
 // The tile of pixel (x, y) of an image `width` pixels wide.
@@ -44,10 +44,10 @@ struct RenderOptions {
   // function of every parameter.
   bool fixed_proposal = false;
   double proposal_sigma_t = 0.5;  // 1/mm
-  // Only tiles first_tile <= t < end_tile are traced (end_tile -1: to the last); the other
-  // pixels stay zero and add no gradient. Each pixel's estimate does not depend on the range.
-  int first_tile = 0;
-  int end_tile = -1;
+  // Only the tiles t with t mod tile_stride = tile_offset are traced; the other pixels stay
+  // zero and add no gradient. Each pixel's estimate does not depend on which tiles are traced.
+  int tile_offset = 0;
+  int tile_stride = 1;
   // Called from the rendering threads, serialised, after each finished tile.
   std::function<void(int tiles_done, int tiles_total)> progress;
   // Called on the tracing thread as each tile begins, outside any lock (instrumentation: the

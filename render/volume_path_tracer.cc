@@ -33,21 +33,31 @@ constexpr int kMaxBoundaryEvents = 1024;
 constexpr double kBlendCutoff = 8.0;
 constexpr int kTileSize = kRenderTileSize;
 
-// The tiles [first, end) that a pass traces (RenderOptions::first_tile, end_tile).
-std::pair<int, int> TileRange(const Camera& camera, const RenderOptions& options) {
+// The tiles that a pass traces: tile_offset, tile_offset + tile_stride, ... (RenderOptions).
+struct TileSet {
+  int first = 0, stride = 1, count = 0;
+  int tile(int k) const { return first + k * stride; }
+};
+
+TileSet TracedTiles(const Camera& camera, const RenderOptions& options) {
   const int num_tiles = RenderTileCount(camera.width, camera.height);
-  const int end = options.end_tile < 0 ? num_tiles : options.end_tile;
-  CHECK(options.first_tile >= 0 && options.first_tile <= end && end <= num_tiles)
-      << "tiles [" << options.first_tile << ", " << options.end_tile << ") of " << num_tiles;
-  return {options.first_tile, end};
+  CHECK(options.tile_stride >= 1 && options.tile_offset >= 0 &&
+        options.tile_offset < options.tile_stride)
+      << "tile offset " << options.tile_offset << " of stride " << options.tile_stride;
+  TileSet set;
+  set.first = options.tile_offset;
+  set.stride = options.tile_stride;
+  set.count = std::max(0, (num_tiles - set.first + set.stride - 1) / set.stride);
+  return set;
 }
 
 // Pixels in the tiles that a pass traces.
 uint64_t TracedPixels(const Camera& camera, const RenderOptions& options) {
-  const auto [first, end] = TileRange(camera, options);
+  const TileSet set = TracedTiles(camera, options);
   const int tiles_x = (camera.width + kTileSize - 1) / kTileSize;
   uint64_t pixels = 0;
-  for (int tile = first; tile < end; ++tile) {
+  for (int k = 0; k < set.count; ++k) {
+    const int tile = set.tile(k);
     const int x0 = (tile % tiles_x) * kTileSize, y0 = (tile / tiles_x) * kTileSize;
     pixels +=
         uint64_t(std::min(kTileSize, camera.width - x0)) * std::min(kTileSize, camera.height - y0);
@@ -785,7 +795,7 @@ void VolumePathTracer::ForEachPixelInTiles(const Camera& camera, const RenderOpt
                                            const std::function<void(int)>& end_of_tile) const {
   const int tiles_x = (camera.width + kTileSize - 1) / kTileSize;
   const int num_tiles = RenderTileCount(camera.width, camera.height);
-  const auto [first_tile, end_tile] = TileRange(camera, options);
+  const TileSet traced = TracedTiles(camera, options);
   tiles->rays.assign(num_tiles, 0);
   tiles->thread.assign(num_tiles, std::thread::id());
   std::mutex progress_mutex;
@@ -804,16 +814,18 @@ void VolumePathTracer::ForEachPixelInTiles(const Camera& camera, const RenderOpt
     if (end_of_tile) end_of_tile(tile);
     if (options.progress) {
       std::lock_guard<std::mutex> lock(progress_mutex);
-      options.progress(++tiles_done, end_tile - first_tile);
+      options.progress(++tiles_done, traced.count);
     }
   };
   const int threads =
       options.threads > 0 ? options.threads : tbb::this_task_arena::max_concurrency();
   tbb::task_arena arena(threads);
   arena.execute([&] {
-    tbb::parallel_for(tbb::blocked_range<int>(first_tile, end_tile, 1),
+    tbb::parallel_for(tbb::blocked_range<int>(0, traced.count, 1),
                       [&](const tbb::blocked_range<int>& range) {
-                        for (int t = range.begin(); t != range.end(); ++t) render_tile(t);
+                        for (int k = range.begin(); k != range.end(); ++k) {
+                          render_tile(traced.tile(k));
+                        }
                       });
   });
 }

@@ -103,38 +103,26 @@ int SceneEvaluator::NumChunks(int photo) const {
   return (tiles + options_.chunk_tiles - 1) / options_.chunk_tiles;
 }
 
-std::pair<int, int> SceneEvaluator::ChunkTiles(int photo, int chunk) const {
-  const Camera& camera = scene_->cameras[scene_->images[photo].camera_index];
-  const int tiles = RenderTileCount(camera.width, camera.height);
-  const int chunks = NumChunks(photo);
-  CHECK(chunk >= 0 && chunk < chunks) << "chunk " << chunk << " of " << chunks;
-  if (chunks == 1) return {0, tiles};
-  const int first = chunk * options_.chunk_tiles;
-  return {first, std::min(tiles, first + options_.chunk_tiles)};
-}
-
 PhotoEvaluation SceneEvaluator::EvaluateChunk(int index, int chunk, bool gradient,
                                               bool keep_render) const {
   const Photo& photo = scene_->images[index];
   CHECK(!photo.image.pixels.empty()) << "photo " << photo.file << " is not loaded";
   const int width = photo.image.width, height = photo.image.height;
-  const auto [first_tile, end_tile] = ChunkTiles(index, chunk);
+  const int chunks = NumChunks(index);
+  CHECK(chunk >= 0 && chunk < chunks) << "chunk " << chunk << " of " << chunks;
   RenderOptions render = options_.render;
-  render.first_tile = first_tile;
-  render.end_tile = end_tile;
+  render.tile_offset = chunk;
+  render.tile_stride = chunks;
   PhotoEvaluation result;
   const std::vector<Rgb> rendered =
       tracer_->RenderRadiance(photo.camera_index, photo.light_index, render, &result.image_stats);
   CHECK_EQ(rendered.size(), size_t(width) * height) << "photo " << photo.file;
-  const bool whole = first_tile == 0 && end_tile == RenderTileCount(width, height);
+  const bool whole = chunks == 1;
   std::vector<Rgb> adjoint(rendered.size(), Rgb::Zero());
   double sum = 0;
   for (int y = 0; y < height; ++y) {
     for (int x = 0; x < width; ++x) {
-      if (!whole) {
-        const int tile = RenderTileOf(x, y, width);
-        if (tile < first_tile || tile >= end_tile) continue;
-      }
+      if (!whole && RenderTileOf(x, y, width) % chunks != chunk) continue;
       const size_t p = size_t(y) * width + x;
       if (keep_render) result.rendered.push_back(rendered[p]);
       if (!photo.mask.pixels.empty() && photo.mask.pixels[p] == 0) continue;
@@ -185,7 +173,7 @@ PhotoEvaluation SceneEvaluator::CombineChunks(int index, std::vector<PhotoEvalua
     std::vector<size_t> next(chunks.size(), 0);
     for (int y = 0; y < height; ++y) {
       for (int x = 0; x < width; ++x) {
-        const int c = RenderTileOf(x, y, width) / options_.chunk_tiles;
+        const int c = RenderTileOf(x, y, width) % chunks.size();
         rendered[size_t(y) * width + x] = chunks[c].rendered[next[c]++];
       }
     }

@@ -31,9 +31,10 @@ struct SceneEvaluatorOptions {
   // it off (PhotoProblem::SetFitGroups).
   bool dentin_interface_term = true;
   // A photo of more than this many render tiles (kRenderTileSize squares) is evaluated in
-  // chunks of this many, contiguous in the renderer's tile order, and the processes of a
-  // distributed solve share the chunks out (a few large photos then still keep every process
-  // busy). The chunks' sums are added in chunk order, so a fit depends on this value (at the
+  // n = ceil(tiles / chunk_tiles) chunks, chunk c the tiles t with t mod n = c (interleaved,
+  // so that each holds as much of the tooth as another and they cost alike), and the processes
+  // of a distributed solve share the chunks out: a few large photos still keep every process
+  // busy. The chunks' sums are added in chunk order, so a fit depends on this value (at the
   // level of rounding) but not on the process or thread count. 0: one chunk per photo.
   int chunk_tiles = 256;
 };
@@ -99,11 +100,9 @@ class SceneEvaluator {
 
  private:
   void ForgetEvaluations() const { stored_.clear(); }
-  // The render tiles [first, end) of a chunk of a photo.
-  std::pair<int, int> ChunkTiles(int photo, int chunk) const;
-  // One chunk of a photo: its pixels' loss terms (batches by the pixel's index in the whole
-  // photo), the gradient of those terms (physical only), and its pixels' renders in row-major
-  // order when requested.
+  // One chunk of a photo (the tiles t with t mod NumChunks = chunk): its pixels' loss terms
+  // (batches by the pixel's index in the whole photo), the gradient of those terms (physical only),
+  // and its pixels' renders in row-major order when requested.
   PhotoEvaluation EvaluateChunk(int photo, int chunk, bool gradient, bool keep_render) const;
   // The chunks of a photo, in chunk order, as one evaluation (∂ρ_i/∂u included).
   PhotoEvaluation CombineChunks(int photo, std::vector<PhotoEvaluation> chunks, bool gradient,

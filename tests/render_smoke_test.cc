@@ -85,11 +85,11 @@ TEST(RenderSmokeTest, TwoThreadRenderRunsOnTwoThreads) {
   EXPECT_EQ(one.threads_used, 1);
 }
 
-// A pass limited to a range of tiles (the distributed solve's chunks of a large photo) traces
+// A pass limited to every n-th tile (the distributed solve's chunks of a large photo) traces
 // exactly those pixels, each as the whole-image pass does: the chunks' images put together are
 // the whole image bit for bit, and a chunk's gradient is the whole pass's gradient with the
 // adjoint zero outside the chunk, bit for bit (the tiles' sums in the same order).
-TEST(RenderSmokeTest, TileRangesTraceTheirPixelsAsTheWholeImageDoes) {
+TEST(RenderSmokeTest, EveryNthTileTracesItsPixelsAsTheWholeImageDoes) {
   Scene scene = SphereToothScene();
   scene.cameras[0] = LookAtCamera("c", {0, 0, 60}, 40, 36, 120);  // 3 x 3 tiles, partial edges
   ASSERT_EQ(RenderTileCount(40, 36), 9);
@@ -107,10 +107,10 @@ TEST(RenderSmokeTest, TileRangesTraceTheirPixelsAsTheWholeImageDoes) {
   tracer.RenderGradient(0, 0, adjoint, layout, options, GradientPassOptions(), &whole_gradient);
   std::vector<Rgb> joined(whole.size(), Rgb::Zero());
   std::vector<double> summed(layout.size(), 0.0);
-  const std::vector<std::pair<int, int>> chunks = {{0, 2}, {2, 7}, {7, 9}};
-  for (const auto& [first, end] : chunks) {
-    options.first_tile = first;
-    options.end_tile = end;
+  constexpr int kStride = 4;  // chunks of 3, 2, 2 and 2 of the 9 tiles
+  for (int offset = 0; offset < kStride; ++offset) {
+    options.tile_offset = offset;
+    options.tile_stride = kStride;
     RenderStats stats;
     const std::vector<Rgb> part = tracer.RenderRadiance(0, 0, options, &stats);
     uint64_t pixels = 0;
@@ -119,13 +119,13 @@ TEST(RenderSmokeTest, TileRangesTraceTheirPixelsAsTheWholeImageDoes) {
       for (int x = 0; x < 40; ++x) {
         const size_t p = size_t(y) * 40 + x;
         const int tile = RenderTileOf(x, y, 40);
-        if (tile >= first && tile < end) {
+        if (tile % kStride == offset) {
           ++pixels;
           EXPECT_TRUE((part[p] == whole[p]).all()) << "pixel " << x << ", " << y;
           joined[p] = part[p];
           masked[p] = adjoint[p];
         } else {
-          EXPECT_TRUE((part[p] == 0).all()) << "pixel " << x << ", " << y << " outside the range";
+          EXPECT_TRUE((part[p] == 0).all()) << "pixel " << x << ", " << y << " not traced";
         }
       }
     }
@@ -133,10 +133,10 @@ TEST(RenderSmokeTest, TileRangesTraceTheirPixelsAsTheWholeImageDoes) {
     std::vector<double> chunk(layout.size(), 0.0), reference(layout.size(), 0.0);
     tracer.RenderGradient(0, 0, adjoint, layout, options, GradientPassOptions(), &chunk);
     RenderOptions all = options;
-    all.first_tile = 0;
-    all.end_tile = -1;
+    all.tile_offset = 0;
+    all.tile_stride = 1;
     tracer.RenderGradient(0, 0, masked, layout, all, GradientPassOptions(), &reference);
-    EXPECT_EQ(chunk, reference) << "tiles [" << first << ", " << end << ")";
+    EXPECT_EQ(chunk, reference) << "tiles " << offset << " mod " << kStride;
     for (int i = 0; i < layout.size(); ++i) summed[i] += chunk[i];
   }
   for (size_t p = 0; p < whole.size(); ++p) EXPECT_TRUE((joined[p] == whole[p]).all()) << p;
