@@ -50,10 +50,10 @@ echo "incisor: 1 process x 1 thread $single s/it; $cores processes x 1 thread: s
 grep -o "received .*" "$work/many.log" | sed 's/^/incisor: /'
 
 # ---- Fewer photos than processes: one photo of 256x192 (192 tiles). Whole photos
-# (--chunk_tiles=0) keep one process busy; chunks of 32 tiles (6 items) share it out.
+# (--chunk_tiles=0) keep one process busy; chunks of 16 tiles (12 items) share it out.
 synth large --cameras=1 --lights=1 --width=256 --height=192 --spp=4 --max_depth=8
 large_args=(--scene="$work/large/scene.json" --iterations=6 --threads=1 "${solve_args[@]}")
-for chunks in 0 32; do
+for chunks in 0 16; do
   "$build/solver/ivory_solve" "${large_args[@]}" --out="$work/large1_$chunks" \
     --chunk_tiles=$chunks > "$work/large1_$chunks.log" 2>&1
   mpirun --oversubscribe -np "$cores" "$build/solver/ivory_solve" "${large_args[@]}" \

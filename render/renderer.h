@@ -7,6 +7,7 @@
 #include <functional>
 #include <memory>
 #include <string>
+#include <vector>
 
 #include "data/image.h"
 #include "data/scene.h"
@@ -14,8 +15,8 @@
 namespace ivory {
 
 // The passes trace an image in square tiles of this many pixels, numbered row-major over the
-// image (the last row and column of tiles may be partial); a pass can be limited to every
-// n-th of them (RenderOptions::tile_stride), which the distributed solve shares out.
+// image (the last row and column of tiles may be partial); a pass can be limited to some of
+// them (RenderOptions::traced_tiles), which the distributed solve shares out.
 constexpr int kRenderTileSize = 16;
 int RenderTileCount(int width, int height);
 // The tile of pixel (x, y) of an image `width` pixels wide.
@@ -44,10 +45,10 @@ struct RenderOptions {
   // function of every parameter.
   bool fixed_proposal = false;
   double proposal_sigma_t = 0.5;  // 1/mm
-  // Only the tiles t with t mod tile_stride = tile_offset are traced; the other pixels stay
-  // zero and add no gradient. Each pixel's estimate does not depend on which tiles are traced.
-  int tile_offset = 0;
-  int tile_stride = 1;
+  // When set (one entry per tile), only the tiles t with (*traced_tiles)[t] != 0 are traced;
+  // the other pixels stay zero and add no gradient. Each pixel's estimate does not depend on
+  // which tiles are traced.
+  const std::vector<char>* traced_tiles = nullptr;
   // Called from the rendering threads, serialised, after each finished tile.
   std::function<void(int tiles_done, int tiles_total)> progress;
   // Called on the tracing thread as each tile begins, outside any lock (instrumentation: the

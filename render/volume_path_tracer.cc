@@ -33,31 +33,26 @@ constexpr int kMaxBoundaryEvents = 1024;
 constexpr double kBlendCutoff = 8.0;
 constexpr int kTileSize = kRenderTileSize;
 
-// The tiles that a pass traces: tile_offset, tile_offset + tile_stride, ... (RenderOptions).
-struct TileSet {
-  int first = 0, stride = 1, count = 0;
-  int tile(int k) const { return first + k * stride; }
-};
-
-TileSet TracedTiles(const Camera& camera, const RenderOptions& options) {
+// The tiles that a pass traces, ascending (RenderOptions::traced_tiles).
+std::vector<int> TracedTiles(const Camera& camera, const RenderOptions& options) {
   const int num_tiles = RenderTileCount(camera.width, camera.height);
-  CHECK(options.tile_stride >= 1 && options.tile_offset >= 0 &&
-        options.tile_offset < options.tile_stride)
-      << "tile offset " << options.tile_offset << " of stride " << options.tile_stride;
-  TileSet set;
-  set.first = options.tile_offset;
-  set.stride = options.tile_stride;
-  set.count = std::max(0, (num_tiles - set.first + set.stride - 1) / set.stride);
-  return set;
+  if (options.traced_tiles) {
+    CHECK_EQ(static_cast<int>(options.traced_tiles->size()), num_tiles)
+        << "traced_tiles: one entry per tile of the " << camera.width << "x" << camera.height
+        << " image";
+  }
+  std::vector<int> tiles;
+  for (int t = 0; t < num_tiles; ++t) {
+    if (!options.traced_tiles || (*options.traced_tiles)[t]) tiles.push_back(t);
+  }
+  return tiles;
 }
 
 // Pixels in the tiles that a pass traces.
 uint64_t TracedPixels(const Camera& camera, const RenderOptions& options) {
-  const TileSet set = TracedTiles(camera, options);
   const int tiles_x = (camera.width + kTileSize - 1) / kTileSize;
   uint64_t pixels = 0;
-  for (int k = 0; k < set.count; ++k) {
-    const int tile = set.tile(k);
+  for (int tile : TracedTiles(camera, options)) {
     const int x0 = (tile % tiles_x) * kTileSize, y0 = (tile / tiles_x) * kTileSize;
     pixels +=
         uint64_t(std::min(kTileSize, camera.width - x0)) * std::min(kTileSize, camera.height - y0);
@@ -795,7 +790,7 @@ void VolumePathTracer::ForEachPixelInTiles(const Camera& camera, const RenderOpt
                                            const std::function<void(int)>& end_of_tile) const {
   const int tiles_x = (camera.width + kTileSize - 1) / kTileSize;
   const int num_tiles = RenderTileCount(camera.width, camera.height);
-  const TileSet traced = TracedTiles(camera, options);
+  const std::vector<int> traced = TracedTiles(camera, options);
   tiles->rays.assign(num_tiles, 0);
   tiles->thread.assign(num_tiles, std::thread::id());
   std::mutex progress_mutex;
@@ -814,18 +809,16 @@ void VolumePathTracer::ForEachPixelInTiles(const Camera& camera, const RenderOpt
     if (end_of_tile) end_of_tile(tile);
     if (options.progress) {
       std::lock_guard<std::mutex> lock(progress_mutex);
-      options.progress(++tiles_done, traced.count);
+      options.progress(++tiles_done, static_cast<int>(traced.size()));
     }
   };
   const int threads =
       options.threads > 0 ? options.threads : tbb::this_task_arena::max_concurrency();
   tbb::task_arena arena(threads);
   arena.execute([&] {
-    tbb::parallel_for(tbb::blocked_range<int>(0, traced.count, 1),
+    tbb::parallel_for(tbb::blocked_range<int>(0, static_cast<int>(traced.size()), 1),
                       [&](const tbb::blocked_range<int>& range) {
-                        for (int k = range.begin(); k != range.end(); ++k) {
-                          render_tile(traced.tile(k));
-                        }
+                        for (int k = range.begin(); k != range.end(); ++k) render_tile(traced[k]);
                       });
   });
 }
@@ -906,28 +899,41 @@ std::vector<Rgb> VolumePathTracer::RenderRadiance(int camera_index, int light_in
 
 void VolumePathTracer::RenderGradient(int camera_index, int light_index,
                                       const std::vector<Rgb>& adjoint,
-                                      const ParameterLayout& layout,
-                                      const RenderOptions& options_in,
+                                      const ParameterLayout& layout, const RenderOptions& options,
                                       const GradientPassOptions& gradient_options,
                                       std::vector<double>* gradient, RenderStats* stats) const {
+  CHECK_EQ(static_cast<int>(gradient->size()), layout.size());
+  TileGradients tile_gradients;
+  RenderGradientByTile(camera_index, light_index, adjoint, layout, options, gradient_options,
+                       &tile_gradients, stats);
+  for (const auto& tile : tile_gradients) {
+    for (const auto& [index, value] : tile) (*gradient)[index] += value;
+  }
+}
+
+void VolumePathTracer::RenderGradientByTile(int camera_index, int light_index,
+                                            const std::vector<Rgb>& adjoint,
+                                            const ParameterLayout& layout,
+                                            const RenderOptions& options_in,
+                                            const GradientPassOptions& gradient_options,
+                                            TileGradients* tile_gradients,
+                                            RenderStats* stats) const {
   CheckIndices(camera_index, light_index);
   const RenderOptions options = Resolve(options_in);
   const Camera& camera = scene_.cameras[camera_index];
   CHECK_EQ(adjoint.size(), size_t(camera.width) * camera.height)
       << "adjoint image and camera resolution differ";
-  CHECK_EQ(static_cast<int>(gradient->size()), layout.size());
   const PinholeCamera pinhole(camera);
   const PointLight& light = scene_.lights[light_index];
   const SamplingPass pass =
       gradient_options.reuse_image_samples ? SamplingPass::kImage : SamplingPass::kGradient;
   const auto start = std::chrono::steady_clock::now();
 
-  // Per-thread dense accumulators; each tile flushes its own sorted (index, value) list, and
-  // the lists are summed in tile order, so the result does not depend on the thread count.
+  // Per-thread dense accumulators; each tile flushes its own sorted (index, value) list, which
+  // the callers sum in tile order, so the result does not depend on the thread count.
   tbb::enumerable_thread_specific<GradientAccumulator> accumulators(
       [&] { return GradientAccumulator(layout.size()); });
-  std::vector<std::vector<std::pair<int, double>>> tile_gradients(
-      RenderTileCount(camera.width, camera.height));
+  tile_gradients->assign(RenderTileCount(camera.width, camera.height), {});
 
   auto trace_pixel = [&](int x, int y, uint64_t* rays) {
     const Rgb& w = adjoint[size_t(y) * camera.width + x];
@@ -943,10 +949,7 @@ void VolumePathTracer::RenderGradient(int camera_index, int light_index,
   };
   TileLog tile_log;
   ForEachPixelInTiles(camera, options, trace_pixel, &tile_log,
-                      [&](int tile) { accumulators.local().Flush(&tile_gradients[tile]); });
-  for (const auto& tile : tile_gradients) {
-    for (const auto& [index, value] : tile) (*gradient)[index] += value;
-  }
+                      [&](int tile) { accumulators.local().Flush(&(*tile_gradients)[tile]); });
   FillStats(start, TracedPixels(camera, options) * options.spp, tile_log, stats);
 }
 

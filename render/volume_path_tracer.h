@@ -5,11 +5,10 @@
 #ifndef IVORY_RENDER_VOLUME_PATH_TRACER_H_
 #define IVORY_RENDER_VOLUME_PATH_TRACER_H_
 
+#include <Eigen/Core>
 #include <memory>
 #include <thread>
 #include <vector>
-
-#include <Eigen/Core>
 
 #include "model/medium.h"
 #include "model/parameter_layout.h"
@@ -93,6 +92,14 @@ class VolumePathTracer : public Renderer {
                       const GradientPassOptions& gradient_options, std::vector<double>* gradient,
                       RenderStats* stats = nullptr) const;
 
+  // The gradient pass's sums tile by tile: (*tiles)[t] is tile t's (index, value) list, indices
+  // ascending, empty for a tile not traced. RenderGradient adds them in tile order.
+  using TileGradients = std::vector<std::vector<std::pair<int, double>>>;
+  void RenderGradientByTile(int camera_index, int light_index, const std::vector<Rgb>& adjoint,
+                            const ParameterLayout& layout, const RenderOptions& options,
+                            const GradientPassOptions& gradient_options, TileGradients* tiles,
+                            RenderStats* stats = nullptr) const;
+
   // Per-pixel Jacobian: row 3 (y W + x) + c is ∂C_{x,y,c}/∂x. Dense: for small P only.
   Eigen::MatrixXd RenderJacobian(int camera_index, int light_index, const ParameterLayout& layout,
                                  const RenderOptions& options,
@@ -106,8 +113,7 @@ class VolumePathTracer : public Renderer {
 
   // Per pixel (row-major), the contributions binned by volume-vertex count (AlbedoPowerTally),
   // averaged over the samples: bins[pixel][k]. The image at albedo 1 is their sum.
-  std::vector<std::vector<Rgb>> RenderAlbedoPowers(int camera_index, int light_index,
-                                                   int max_order,
+  std::vector<std::vector<Rgb>> RenderAlbedoPowers(int camera_index, int light_index, int max_order,
                                                    const RenderOptions& options) const;
 
   // Transmittance, boundary factors included, from p towards `dir` over `distance`, starting
@@ -176,12 +182,11 @@ class VolumePathTracer : public Renderer {
   void DepositDentinInterfaceTerm(const SurfaceHit& hit, const Eigen::Vector3d& dir,
                                   const Eigen::Vector3d& dt_dc, const Region& exited,
                                   const Region& entered, const MediumState& before,
-                                  const MediumState& after, const Rgb& weight,
-                                  const Rgb& pdf_ratio, int hero, int depth,
-                                  const PointLight& light, const RenderOptions& options,
-                                  PathSampler* lockstep, PathSampler* independent,
-                                  uint64_t* rays, const ParameterLayout& layout,
-                                  GradientSink* sink) const;
+                                  const MediumState& after, const Rgb& weight, const Rgb& pdf_ratio,
+                                  int hero, int depth, const PointLight& light,
+                                  const RenderOptions& options, PathSampler* lockstep,
+                                  PathSampler* independent, uint64_t* rays,
+                                  const ParameterLayout& layout, GradientSink* sink) const;
   // The score that turns a deposit into its dentin-weight derivatives: ∂t_b/∂c_k per mode.
   PathScore DentinRates(int tooth, const Eigen::Vector3d& dt_dc,
                         const ParameterLayout& layout) const;

@@ -103,51 +103,96 @@ int SceneEvaluator::NumChunks(int photo) const {
   return (tiles + options_.chunk_tiles - 1) / options_.chunk_tiles;
 }
 
-PhotoEvaluation SceneEvaluator::EvaluateChunk(int index, int chunk, bool gradient,
-                                              bool keep_render) const {
+int SceneEvaluator::ChunkTiles(int photo) const {
+  const Camera& camera = scene_->cameras[scene_->images[photo].camera_index];
+  return NumChunks(photo) == 1 ? RenderTileCount(camera.width, camera.height)
+                               : options_.chunk_tiles;
+}
+
+std::vector<PhotoEvaluation> SceneEvaluator::EvaluateChunks(int index,
+                                                            const std::vector<int>& chunks,
+                                                            bool gradient, bool keep_render) const {
   const Photo& photo = scene_->images[index];
   CHECK(!photo.image.pixels.empty()) << "photo " << photo.file << " is not loaded";
   const int width = photo.image.width, height = photo.image.height;
-  const int chunks = NumChunks(index);
-  CHECK(chunk >= 0 && chunk < chunks) << "chunk " << chunk << " of " << chunks;
+  const int tiles = RenderTileCount(width, height), per_chunk = ChunkTiles(index);
+  // The chunks' tiles are traced in one pass of each kind (all threads busy however small a
+  // chunk); a pixel's estimate and a tile's gradient do not depend on which others are traced.
+  std::vector<int> slot(NumChunks(index), -1);  // chunk -> its place in `chunks`
+  std::vector<char> traced(tiles, 0);
+  for (size_t i = 0; i < chunks.size(); ++i) {
+    CHECK(chunks[i] >= 0 && chunks[i] < NumChunks(index) && slot[chunks[i]] < 0)
+        << "chunk " << chunks[i] << " of " << NumChunks(index);
+    slot[chunks[i]] = static_cast<int>(i);
+    for (int t = chunks[i] * per_chunk; t < std::min(tiles, (chunks[i] + 1) * per_chunk); ++t) {
+      traced[t] = 1;
+    }
+  }
   RenderOptions render = options_.render;
-  render.tile_offset = chunk;
-  render.tile_stride = chunks;
-  PhotoEvaluation result;
+  render.traced_tiles = &traced;
+  RenderStats image_stats, gradient_stats;
   const std::vector<Rgb> rendered =
-      tracer_->RenderRadiance(photo.camera_index, photo.light_index, render, &result.image_stats);
+      tracer_->RenderRadiance(photo.camera_index, photo.light_index, render, &image_stats);
   CHECK_EQ(rendered.size(), size_t(width) * height) << "photo " << photo.file;
-  const bool whole = chunks == 1;
+  std::vector<PhotoEvaluation> out(chunks.size());
+  std::vector<double> sums(chunks.size(), 0.0);
+  std::vector<uint64_t> pixels(chunks.size(), 0);
   std::vector<Rgb> adjoint(rendered.size(), Rgb::Zero());
-  double sum = 0;
   for (int y = 0; y < height; ++y) {
     for (int x = 0; x < width; ++x) {
-      if (!whole && RenderTileOf(x, y, width) % chunks != chunk) continue;
+      const int i = slot[RenderTileOf(x, y, width) / per_chunk];
+      if (i < 0) continue;
+      ++pixels[i];
       const size_t p = size_t(y) * width + x;
-      if (keep_render) result.rendered.push_back(rendered[p]);
+      if (keep_render) out[i].rendered.push_back(rendered[p]);
       if (!photo.mask.pixels.empty() && photo.mask.pixels[p] == 0) continue;
       const Rgb ref(photo.image.pixels[3 * p], photo.image.pixels[3 * p + 1],
                     photo.image.pixels[3 * p + 2]);
       const Rgb diff = rendered[p] - ref;
       const double term = diff.square().sum();
-      sum += term;
-      result.batch_loss[p % kLossBatches] += term / normaliser_;
+      sums[i] += term;
+      out[i].batch_loss[p % kLossBatches] += term / normaliser_;
       adjoint[p] = 2.0 * diff / normaliser_;
     }
   }
-  result.loss = sum / normaliser_;
+  VolumePathTracer::TileGradients tile_gradients;
+  RenderOptions grad_options = render;
   if (gradient) {
-    std::vector<double> physical(layout_.size(), 0.0);
-    RenderOptions grad_options = render;
     if (options_.gradient_spp > 0) grad_options.spp = options_.gradient_spp;
     GradientPassOptions gopts;
     gopts.reuse_image_samples = options_.reuse_image_samples;
     gopts.dentin_interface_term = options_.dentin_interface_term;
-    tracer_->RenderGradient(photo.camera_index, photo.light_index, adjoint, layout_, grad_options,
-                            gopts, &physical, &result.gradient_stats);
-    result.gradient_physical = std::move(physical);
+    tracer_->RenderGradientByTile(photo.camera_index, photo.light_index, adjoint, layout_,
+                                  grad_options, gopts, &tile_gradients, &gradient_stats);
   }
-  return result;
+  uint64_t all_pixels = 0;
+  for (uint64_t n : pixels) all_pixels += n;
+  // A chunk's share of the passes' time and Embree queries: its share of the pixels.
+  auto share = [&](const RenderStats& s, int spp, size_t i) {
+    RenderStats c;
+    const double f = all_pixels > 0 ? double(pixels[i]) / all_pixels : 0.0;
+    c.seconds = s.seconds * f;
+    c.rays = static_cast<uint64_t>(std::llround(double(s.rays) * f));
+    c.paths = pixels[i] * uint64_t(spp);
+    c.threads_used = s.threads_used;
+    return c;
+  };
+  for (size_t i = 0; i < chunks.size(); ++i) {
+    out[i].loss = sums[i] / normaliser_;
+    out[i].image_stats = share(image_stats, render.spp > 0 ? render.spp : scene_->render.spp, i);
+    if (!gradient) continue;
+    out[i].gradient_stats =
+        share(gradient_stats, grad_options.spp > 0 ? grad_options.spp : scene_->render.spp, i);
+    // The chunk's tiles' sums in tile order (for a photo of one chunk: RenderGradient's sum).
+    std::vector<double> physical(layout_.size(), 0.0);
+    for (int t = chunks[i] * per_chunk; t < std::min(tiles, (chunks[i] + 1) * per_chunk); ++t) {
+      for (const auto& [index_in_layout, value] : tile_gradients[t]) {
+        physical[index_in_layout] += value;
+      }
+    }
+    out[i].gradient_physical = std::move(physical);
+  }
+  return out;
 }
 
 namespace {
@@ -173,7 +218,7 @@ PhotoEvaluation SceneEvaluator::CombineChunks(int index, std::vector<PhotoEvalua
     std::vector<size_t> next(chunks.size(), 0);
     for (int y = 0; y < height; ++y) {
       for (int x = 0; x < width; ++x) {
-        const int c = RenderTileOf(x, y, width) % chunks.size();
+        const int c = RenderTileOf(x, y, width) / ChunkTiles(index);
         rendered[size_t(y) * width + x] = chunks[c].rendered[next[c]++];
       }
     }
@@ -204,11 +249,10 @@ PhotoEvaluation SceneEvaluator::EvaluatePhoto(int index, bool gradient, bool kee
       return e;
     }
   }
-  std::vector<PhotoEvaluation> chunks;
-  for (int c = 0; c < NumChunks(index); ++c) {
-    chunks.push_back(EvaluateChunk(index, c, gradient, keep_render));
-  }
-  return CombineChunks(index, std::move(chunks), gradient, keep_render);
+  std::vector<int> all(NumChunks(index));
+  for (int c = 0; c < NumChunks(index); ++c) all[c] = c;
+  return CombineChunks(index, EvaluateChunks(index, all, gradient, keep_render), gradient,
+                       keep_render);
 }
 
 namespace {
@@ -279,9 +323,24 @@ std::vector<PhotoEvaluation> SceneEvaluator::EvaluatePhotos(const std::vector<in
   for (int photo : missing) {
     for (int c = 0; c < NumChunks(photo); ++c) items.emplace_back(photo, c);
   }
+  // This process's chunks of each photo, evaluated together when the first is asked for.
+  const ProcessGroup& group = ProcessGroup::World();
+  std::map<int, std::vector<int>> mine;  // photo -> this process's chunks, ascending
+  for (size_t k = 0; k < items.size(); ++k) {
+    if (group.OwnerOf(static_cast<int>(k)) == group.rank()) {
+      mine[items[k].first].push_back(items[k].second);
+    }
+  }
+  std::map<int, std::vector<PhotoEvaluation>> evaluated;
   const std::vector<std::vector<double>> messages =
-      ProcessGroup::World().GatherItems(static_cast<int>(items.size()), [&](int k) {
-        return Pack(EvaluateChunk(items[k].first, items[k].second, gradient, keep_render));
+      group.GatherItems(static_cast<int>(items.size()), [&](int k) {
+        const auto [photo, chunk] = items[k];
+        const std::vector<int>& chunks = mine.at(photo);
+        if (!evaluated.count(photo)) {
+          evaluated[photo] = EvaluateChunks(photo, chunks, gradient, keep_render);
+        }
+        const size_t at = std::find(chunks.begin(), chunks.end(), chunk) - chunks.begin();
+        return Pack(evaluated[photo][at]);
       });
   std::map<int, PhotoEvaluation> fresh;
   for (size_t k = 0; k < items.size();) {

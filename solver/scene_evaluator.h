@@ -31,12 +31,13 @@ struct SceneEvaluatorOptions {
   // it off (PhotoProblem::SetFitGroups).
   bool dentin_interface_term = true;
   // A photo of more than this many render tiles (kRenderTileSize squares) is evaluated in
-  // n = ceil(tiles / chunk_tiles) chunks, chunk c the tiles t with t mod n = c (interleaved,
-  // so that each holds as much of the tooth as another and they cost alike), and the processes
-  // of a distributed solve share the chunks out: a few large photos still keep every process
-  // busy. The chunks' sums are added in chunk order, so a fit depends on this value (at the
-  // level of rounding) but not on the process or thread count. 0: one chunk per photo.
-  int chunk_tiles = 256;
+  // chunks of this many, contiguous in the renderer's tile order, and the processes of a
+  // distributed solve share the chunks out round robin (so that each gets some of the tooth's
+  // tiles and some of the background's): a few large photos still keep every process busy.
+  // Each process renders all its chunks of a photo in one pass. The chunks' sums are added in
+  // chunk order, so a fit depends on this value (at the level of rounding) but not on the
+  // process or thread count. 0: one chunk per photo.
+  int chunk_tiles = 64;
 };
 
 // The loss is also summed in this many interleaved pixel batches (pixel p in batch p mod K):
@@ -100,10 +101,14 @@ class SceneEvaluator {
 
  private:
   void ForgetEvaluations() const { stored_.clear(); }
-  // One chunk of a photo (the tiles t with t mod NumChunks = chunk): its pixels' loss terms
-  // (batches by the pixel's index in the whole photo), the gradient of those terms (physical only),
-  // and its pixels' renders in row-major order when requested.
-  PhotoEvaluation EvaluateChunk(int photo, int chunk, bool gradient, bool keep_render) const;
+  // Render tiles per chunk of a photo (the last chunk may have fewer).
+  int ChunkTiles(int photo) const;
+  // Chunks `chunks` (distinct) of a photo, in one image pass and one gradient pass over their
+  // tiles: for each, its pixels' loss terms (batches by the pixel's index in the whole photo),
+  // the gradient of those terms (physical only; its tiles' sums in tile order), its pixels'
+  // renders in row-major order when requested, and its share of the passes' statistics.
+  std::vector<PhotoEvaluation> EvaluateChunks(int photo, const std::vector<int>& chunks,
+                                              bool gradient, bool keep_render) const;
   // The chunks of a photo, in chunk order, as one evaluation (∂ρ_i/∂u included).
   PhotoEvaluation CombineChunks(int photo, std::vector<PhotoEvaluation> chunks, bool gradient,
                                 bool keep_render) const;

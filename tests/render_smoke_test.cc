@@ -85,11 +85,11 @@ TEST(RenderSmokeTest, TwoThreadRenderRunsOnTwoThreads) {
   EXPECT_EQ(one.threads_used, 1);
 }
 
-// A pass limited to every n-th tile (the distributed solve's chunks of a large photo) traces
-// exactly those pixels, each as the whole-image pass does: the chunks' images put together are
-// the whole image bit for bit, and a chunk's gradient is the whole pass's gradient with the
-// adjoint zero outside the chunk, bit for bit (the tiles' sums in the same order).
-TEST(RenderSmokeTest, EveryNthTileTracesItsPixelsAsTheWholeImageDoes) {
+// A pass limited to some tiles (the distributed solve's chunks of a large photo) traces exactly
+// those pixels, each as the whole-image pass does: the parts' images put together are the whole
+// image bit for bit, and a part's gradient is the whole pass's gradient with the adjoint zero
+// outside the part, bit for bit, tile by tile.
+TEST(RenderSmokeTest, SomeTilesTraceTheirPixelsAsTheWholeImageDoes) {
   Scene scene = SphereToothScene();
   scene.cameras[0] = LookAtCamera("c", {0, 0, 60}, 40, 36, 120);  // 3 x 3 tiles, partial edges
   ASSERT_EQ(RenderTileCount(40, 36), 9);
@@ -107,10 +107,12 @@ TEST(RenderSmokeTest, EveryNthTileTracesItsPixelsAsTheWholeImageDoes) {
   tracer.RenderGradient(0, 0, adjoint, layout, options, GradientPassOptions(), &whole_gradient);
   std::vector<Rgb> joined(whole.size(), Rgb::Zero());
   std::vector<double> summed(layout.size(), 0.0);
-  constexpr int kStride = 4;  // chunks of 3, 2, 2 and 2 of the 9 tiles
-  for (int offset = 0; offset < kStride; ++offset) {
-    options.tile_offset = offset;
-    options.tile_stride = kStride;
+  int tiles_with_gradient = 0;  // those that see the tooth
+  constexpr int kParts = 4;  // tile t in part t mod 4: parts of 3, 2, 2 and 2 of the 9 tiles
+  for (int offset = 0; offset < kParts; ++offset) {
+    std::vector<char> traced(9, 0);
+    for (int t = offset; t < 9; t += kParts) traced[t] = 1;
+    options.traced_tiles = &traced;
     RenderStats stats;
     const std::vector<Rgb> part = tracer.RenderRadiance(0, 0, options, &stats);
     uint64_t pixels = 0;
@@ -119,7 +121,7 @@ TEST(RenderSmokeTest, EveryNthTileTracesItsPixelsAsTheWholeImageDoes) {
       for (int x = 0; x < 40; ++x) {
         const size_t p = size_t(y) * 40 + x;
         const int tile = RenderTileOf(x, y, 40);
-        if (tile % kStride == offset) {
+        if (tile % kParts == offset) {
           ++pixels;
           EXPECT_TRUE((part[p] == whole[p]).all()) << "pixel " << x << ", " << y;
           joined[p] = part[p];
@@ -133,12 +135,24 @@ TEST(RenderSmokeTest, EveryNthTileTracesItsPixelsAsTheWholeImageDoes) {
     std::vector<double> chunk(layout.size(), 0.0), reference(layout.size(), 0.0);
     tracer.RenderGradient(0, 0, adjoint, layout, options, GradientPassOptions(), &chunk);
     RenderOptions all = options;
-    all.tile_offset = 0;
-    all.tile_stride = 1;
+    all.traced_tiles = nullptr;
     tracer.RenderGradient(0, 0, masked, layout, all, GradientPassOptions(), &reference);
-    EXPECT_EQ(chunk, reference) << "tiles " << offset << " mod " << kStride;
+    EXPECT_EQ(chunk, reference) << "tiles " << offset << " mod " << kParts;
+    VolumePathTracer::TileGradients by_tile, by_tile_all;
+    tracer.RenderGradientByTile(0, 0, adjoint, layout, options, GradientPassOptions(), &by_tile);
+    tracer.RenderGradientByTile(0, 0, adjoint, layout, all, GradientPassOptions(), &by_tile_all);
+    ASSERT_EQ(by_tile.size(), 9u);
+    for (int t = 0; t < 9; ++t) {
+      if (t % kParts == offset) {
+        EXPECT_EQ(by_tile[t], by_tile_all[t]) << "tile " << t;
+        tiles_with_gradient += !by_tile[t].empty();
+      } else {
+        EXPECT_TRUE(by_tile[t].empty()) << "tile " << t << " not traced";
+      }
+    }
     for (int i = 0; i < layout.size(); ++i) summed[i] += chunk[i];
   }
+  EXPECT_GE(tiles_with_gradient, 4);
   for (size_t p = 0; p < whole.size(); ++p) EXPECT_TRUE((joined[p] == whole[p]).all()) << p;
   double norm = 0;
   for (double g : whole_gradient) norm = std::max(norm, std::abs(g));
