@@ -986,7 +986,17 @@ Eigen::MatrixXd VolumePathTracer::RenderJacobian(
   const PointLight& light = scene_.lights[light_index];
   const SamplingPass pass =
       gradient_options.reuse_image_samples ? SamplingPass::kImage : SamplingPass::kGradient;
-  Eigen::MatrixXd jacobian = Eigen::MatrixXd::Zero(3 * camera.width * camera.height, layout.size());
+  // Row block r is the r-th traced pixel in row-major order (every pixel without traced_tiles).
+  std::vector<int> block_of(size_t(camera.width) * camera.height, -1);
+  int blocks = 0;
+  for (int y = 0; y < camera.height; ++y) {
+    for (int x = 0; x < camera.width; ++x) {
+      if (!options.traced_tiles || (*options.traced_tiles)[RenderTileOf(x, y, camera.width)]) {
+        block_of[size_t(y) * camera.width + x] = blocks++;
+      }
+    }
+  }
+  Eigen::MatrixXd jacobian = Eigen::MatrixXd::Zero(3 * Eigen::Index(blocks), layout.size());
   auto trace_pixel = [&](int x, int y, uint64_t* rays) {
     Eigen::Matrix<double, 3, Eigen::Dynamic> rows =
         Eigen::Matrix<double, 3, Eigen::Dynamic>::Zero(3, layout.size());
@@ -997,7 +1007,7 @@ Eigen::MatrixXd VolumePathTracer::RenderJacobian(
     sink.rows = &rows;
     const uint64_t key = PixelKey(camera_index, light_index, x, y, camera.width);
     TracePixel(pinhole, light, options, pass, key, x, y, rays, &sink, &layout, nullptr);
-    const int row = 3 * (y * camera.width + x);
+    const Eigen::Index row = 3 * Eigen::Index(block_of[size_t(y) * camera.width + x]);
     jacobian.middleRows(row, 3) = rows / options.spp;  // pixels own disjoint rows
   };
   TileLog tile_log;

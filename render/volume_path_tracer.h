@@ -100,7 +100,8 @@ class VolumePathTracer : public Renderer {
                             const GradientPassOptions& gradient_options, TileGradients* tiles,
                             RenderStats* stats = nullptr) const;
 
-  // Per-pixel Jacobian: row 3 (y W + x) + c is ∂C_{x,y,c}/∂x. Dense: for small P only.
+  // Per-pixel Jacobian: row 3 (y W + x) + c is ∂C_{x,y,c}/∂x. Dense: for small P only. With
+  // RenderOptions::traced_tiles, only the traced pixels' rows, in row-major pixel order.
   Eigen::MatrixXd RenderJacobian(int camera_index, int light_index, const ParameterLayout& layout,
                                  const RenderOptions& options,
                                  const GradientPassOptions& gradient_options) const;

@@ -2,6 +2,8 @@
 
 #include <glog/logging.h>
 
+#include <algorithm>
+
 #include "data/scene_parameters.h"
 #include "model/parameter_layout.h"
 #include "solver/distributed.h"
@@ -10,31 +12,70 @@ namespace ivory {
 
 namespace {
 
-// One photo's terms of the estimate, flattened: information (n x n), null variance (n), and
-// with row weights the weighted matrix (n x n).
-std::vector<double> PhotoTerms(const VolumePathTracer& tracer, const ParameterLayout& layout,
-                               int photo_index, const std::vector<int>& parameters,
+// A photo of more than this many render tiles is estimated in chunks of this many consecutive
+// tiles (the items that the processes share out; their terms are added in chunk order): it
+// bounds the dense Jacobians' memory (64 tiles x 256 pixels x 3 rows x P doubles) and lets one
+// large photo keep every process busy. Photos of at most this many tiles are one chunk.
+constexpr int kChunkTiles = 64;
+
+int NumChunks(const Camera& camera) {
+  const int tiles = RenderTileCount(camera.width, camera.height);
+  return tiles <= kChunkTiles ? 1 : (tiles + kChunkTiles - 1) / kChunkTiles;
+}
+
+// One chunk of one photo's terms of the estimate, flattened: information (n x n), null variance
+// (n), and with row weights (the photo's, 3 per pixel) the weighted matrix (n x n).
+std::vector<double> ChunkTerms(const VolumePathTracer& tracer, const ParameterLayout& layout,
+                               int photo_index, int chunk, const std::vector<int>& parameters,
                                RenderOptions render, uint64_t seed,
-                               const std::vector<double>* row_weights) {
+                               const std::vector<double>* photo_row_weights) {
   const Scene& scene = tracer.scene();
   const int n = static_cast<int>(parameters.size());
   CHECK(photo_index >= 0 && photo_index < static_cast<int>(scene.images.size()))
       << "photo index " << photo_index << " out of range";
   const Photo& photo = scene.images[photo_index];
+  const Camera& camera = scene.cameras[photo.camera_index];
+  const int tiles = RenderTileCount(camera.width, camera.height);
+  const bool whole = NumChunks(camera) == 1;
+  std::vector<char> traced(tiles, 0);
+  for (int t = chunk * kChunkTiles; t < std::min(tiles, (chunk + 1) * kChunkTiles); ++t) {
+    traced[t] = 1;
+  }
+  if (!whole) render.traced_tiles = &traced;
+  // The chunk's pixels in row-major order: the Jacobians' row blocks.
+  std::vector<size_t> pixels;
+  for (int y = 0; y < camera.height; ++y) {
+    for (int x = 0; x < camera.width; ++x) {
+      if (whole || traced[RenderTileOf(x, y, camera.width)]) {
+        pixels.push_back(size_t(y) * camera.width + x);
+      }
+    }
+  }
   Eigen::MatrixXd j[2];
   for (int k = 0; k < 2; ++k) {
     render.seed = seed * 2000003u + 13u * photo_index + 1000u * (k + 1);
     const Eigen::MatrixXd full = tracer.RenderJacobian(photo.camera_index, photo.light_index,
                                                        layout, render, GradientPassOptions());
+    CHECK_EQ(full.rows(), 3 * Eigen::Index(pixels.size())) << "photo " << photo_index;
     j[k].resize(full.rows(), n);
     for (int c = 0; c < n; ++c) j[k].col(c) = full.col(parameters[c]);
   }
   if (!photo.mask.pixels.empty()) {
-    const Eigen::Index pixels = j[0].rows() / 3;
-    for (Eigen::Index p = 0; p < pixels; ++p) {
-      if (photo.mask.pixels[p] != 0) continue;
-      for (int k = 0; k < 2; ++k) j[k].middleRows(3 * p, 3).setZero();
+    for (size_t b = 0; b < pixels.size(); ++b) {
+      if (photo.mask.pixels[pixels[b]] != 0) continue;
+      for (int k = 0; k < 2; ++k) j[k].middleRows(3 * b, 3).setZero();
     }
+  }
+  std::vector<double> chunk_weights;
+  const std::vector<double>* row_weights = nullptr;
+  if (photo_row_weights) {
+    CHECK_EQ(photo_row_weights->size(), 3 * size_t(camera.width) * camera.height)
+        << "one weight per row";
+    chunk_weights.reserve(3 * pixels.size());
+    for (size_t p : pixels) {
+      for (int c = 0; c < 3; ++c) chunk_weights.push_back((*photo_row_weights)[3 * p + c]);
+    }
+    row_weights = &chunk_weights;
   }
   const Eigen::MatrixXd cross = j[0].transpose() * j[1];
   const Eigen::MatrixXd information = 0.5 * (cross + cross.transpose());
@@ -60,19 +101,29 @@ InformationEstimate EstimateInformation(const VolumePathTracer& tracer,
                                         uint64_t seed, const RowWeights& row_weights) {
   const ParameterLayout layout = LayoutOf(tracer.scene());
   const int n = static_cast<int>(parameters.size());
+  // The items: every chunk of every photo of the list, photo by photo.
+  std::vector<std::pair<int, int>> items;  // (position in `photos`, chunk)
+  for (size_t q = 0; q < photos.size(); ++q) {
+    const Photo& photo = tracer.scene().images[photos[q]];
+    for (int c = 0; c < NumChunks(tracer.scene().cameras[photo.camera_index]); ++c) {
+      items.emplace_back(static_cast<int>(q), c);
+    }
+  }
   const std::vector<std::vector<double>> terms =
-      ProcessGroup::World().GatherItems(static_cast<int>(photos.size()), [&](int q) {
-        if (!row_weights)
-          return PhotoTerms(tracer, layout, photos[q], parameters, render, seed, nullptr);
+      ProcessGroup::World().GatherItems(static_cast<int>(items.size()), [&](int k) {
+        const auto [q, chunk] = items[k];
+        if (!row_weights) {
+          return ChunkTerms(tracer, layout, photos[q], chunk, parameters, render, seed, nullptr);
+        }
         const std::vector<double> w = row_weights(q);
-        return PhotoTerms(tracer, layout, photos[q], parameters, render, seed, &w);
+        return ChunkTerms(tracer, layout, photos[q], chunk, parameters, render, seed, &w);
       });
   InformationEstimate out;
   out.information = Eigen::MatrixXd::Zero(n, n);
   out.null_variance = Eigen::VectorXd::Zero(n);
   if (row_weights) out.weighted = Eigen::MatrixXd::Zero(n, n);
   const size_t nn = size_t(n) * n;
-  for (const std::vector<double>& t : terms) {  // in photo order, whatever the processes
+  for (const std::vector<double>& t : terms) {  // in item order, whatever the processes
     CHECK_EQ(t.size(), nn + n + (row_weights ? nn : 0)) << "EstimateInformation: malformed terms";
     out.information += Eigen::Map<const Eigen::MatrixXd>(t.data(), n, n);
     out.null_variance += Eigen::Map<const Eigen::VectorXd>(t.data() + nn, n);

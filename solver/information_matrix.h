@@ -33,9 +33,10 @@ using RowWeights = std::function<std::vector<double>(int q)>;
 // `parameters`: layout indices (LayoutOf(tracer.scene())); `photos`: indices into
 // tracer.scene().images (masks loaded). Each Jacobian is rendered with `render` (spp, threads,
 // max_depth); the seeds are derived from `seed`, the photo and the render. `row_weights`, when
-// set, is called once per photo, by the process that renders it (the estimate is collective:
-// the photos are shared out over ProcessGroup::World() and their terms summed in list order on
-// every process, so that the result does not depend on the number of processes).
+// set, is called by the process that renders the photo, once per chunk of it (the estimate is
+// collective: the photos, and chunks of 64 render tiles of the larger ones, are shared out over
+// ProcessGroup::World() and their terms summed in list order on every process, so that the
+// result does not depend on the number of processes).
 InformationEstimate EstimateInformation(const VolumePathTracer& tracer,
                                         const std::vector<int>& photos,
                                         const std::vector<int>& parameters, RenderOptions render,

@@ -7,7 +7,9 @@
 #include <cstring>
 #include <vector>
 
+#include "data/scene_parameters.h"
 #include "solver/distributed.h"
+#include "solver/information_matrix.h"
 #include "solver/scene_evaluator.h"
 #include "tests/test_scenes.h"
 
@@ -153,6 +155,60 @@ TEST(DistributedEvaluationTest, ChunksOfAPhotoAddUpToTheWholePhoto) {
       ExpectSame(all[i], b, true);
     }
   }
+}
+
+// The Gauss–Newton information of a photo of more than 64 tiles is estimated chunk by chunk
+// (each chunk's Jacobian rendered over its tiles only): the sum equals the estimate from the
+// whole photo's Jacobians (same seeds), the mask and the row weights applied to the right rows.
+TEST(DistributedEvaluationTest, InformationOfALargePhotoByChunks) {
+  Scene scene = TwoPhotoScene();
+  scene.render.spp = 1;
+  scene.render.max_depth = 3;
+  const int w = 144, h = 128;  // 9 x 8 = 72 tiles: chunks of 64 and 8
+  scene.cameras[0] = testing::LookAtCamera("c", {0, 0, 60}, w, h, 40);
+  for (Photo& photo : scene.images) {
+    photo.image = Image(w, h, 3);
+    photo.mask = Image(w, h, 1);
+    for (int p = 0; p < w * h; ++p) photo.mask.pixels[p] = p % 5 == 2 ? 0.f : 1.f;
+  }
+  const VolumePathTracer tracer(scene);
+  const ParameterLayout layout = LayoutOf(scene);
+  const std::vector<int> parameters = {0, 1, 2, 3, 4, 5};
+  RenderOptions render;
+  render.threads = 2;
+  const uint64_t seed = 11;
+  auto weights = [&](int q) {
+    std::vector<double> v(3 * size_t(w) * h);
+    for (size_t r = 0; r < v.size(); ++r) v[r] = 1.0 + 0.5 * ((r + q) % 3);
+    return v;
+  };
+  const InformationEstimate chunked =
+      EstimateInformation(tracer, {1}, parameters, render, seed, weights);
+  // The whole photo's Jacobians, with EstimateInformation's seeds for photo 1.
+  Eigen::MatrixXd j[2];
+  for (int k = 0; k < 2; ++k) {
+    RenderOptions o = render;
+    o.seed = seed * 2000003u + 13u * 1 + 1000u * (k + 1);
+    const Eigen::MatrixXd full = tracer.RenderJacobian(0, 1, layout, o, GradientPassOptions());
+    ASSERT_EQ(full.rows(), 3 * w * h);
+    j[k].resize(full.rows(), 6);
+    for (int c = 0; c < 6; ++c) j[k].col(c) = full.col(parameters[c]);
+    for (int p = 0; p < w * h; ++p) {
+      if (p % 5 == 2) j[k].middleRows(3 * p, 3).setZero();
+    }
+  }
+  const std::vector<double> wv = weights(0);
+  const Eigen::Map<const Eigen::VectorXd> wmap(wv.data(), wv.size());
+  const Eigen::MatrixXd cross = j[0].transpose() * j[1];
+  const Eigen::MatrixXd information = 0.5 * (cross + cross.transpose());
+  const Eigen::MatrixXd wc = j[0].transpose() * wmap.asDiagonal() * j[1];
+  const Eigen::MatrixXd weighted = 0.5 * (wc + wc.transpose());
+  const Eigen::VectorXd null_variance =
+      (j[0].array() * j[1].array()).square().colwise().sum().matrix().transpose();
+  ASSERT_GT(information.norm(), 0);
+  EXPECT_LT((chunked.information - information).norm(), 1e-12 * information.norm());
+  EXPECT_LT((chunked.weighted - weighted).norm(), 1e-12 * weighted.norm());
+  EXPECT_LT((chunked.null_variance - null_variance).norm(), 1e-12 * null_variance.norm());
 }
 
 }  // namespace
