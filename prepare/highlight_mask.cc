@@ -64,6 +64,33 @@ std::vector<double> MaskedOpening(const std::vector<double>& values, const std::
   return out;
 }
 
+// The median, over the valid pixels, of their chessboard distance to the nearest invalid pixel
+// or to the outside of the image (a valid pixel on the edge is at 1): two chamfer passes.
+double MedianDistanceToBorder(const std::vector<char>& valid, int w, int h) {
+  std::vector<int> d(size_t(w) * h, 0);
+  auto at = [&](int x, int y) {
+    return x < 0 || y < 0 || x >= w || y >= h ? 0 : d[size_t(y) * w + x];
+  };
+  for (int y = 0; y < h; ++y) {
+    for (int x = 0; x < w; ++x) {
+      if (!valid[size_t(y) * w + x]) continue;
+      d[size_t(y) * w + x] =
+          1 + std::min({at(x - 1, y), at(x - 1, y - 1), at(x, y - 1), at(x + 1, y - 1)});
+    }
+  }
+  std::vector<double> distances;
+  for (int y = h - 1; y >= 0; --y) {
+    for (int x = w - 1; x >= 0; --x) {
+      if (!valid[size_t(y) * w + x]) continue;
+      int& v = d[size_t(y) * w + x];
+      v = std::min(v,
+                   1 + std::min({at(x + 1, y), at(x + 1, y + 1), at(x, y + 1), at(x - 1, y + 1)}));
+      distances.push_back(v);
+    }
+  }
+  return Percentile(distances, 0.5);
+}
+
 }  // namespace
 
 Eigen::Matrix3d SuvRotation(const Eigen::Vector3d& light_color) {
@@ -106,9 +133,15 @@ bool DetectHighlights(const Image& linear_rgb, const Image* mask, const Highligh
              ": the specular share is in [0, 1]; give a threshold in (0, 1)";
     return false;
   }
-  if (options.window_radius < 1) {
+  if (options.window_radius < 0) {
     *error = "highlight window radius " + std::to_string(options.window_radius) +
-             ": the opening needs a window of at least 3x3 pixels (radius >= 1)";
+             ": the opening needs a window of at least 3x3 pixels (radius >= 1; 0: from the "
+             "mask)";
+    return false;
+  }
+  if (options.window_radius == 0 && !(options.window_scale > 0 && options.window_scale < 100)) {
+    *error = "highlight window scale " + std::to_string(options.window_scale) +
+             ": expected a positive factor of the mask's median distance to its border";
     return false;
   }
   const Eigen::Matrix3d suv = SuvRotation(l);
@@ -166,7 +199,14 @@ bool DetectHighlights(const Image& linear_rgb, const Image* mask, const Highligh
     for (int x = 0; x < w; ++x) valid_of[size_t(y) * w + x] = MaskValid(mask, x, y);
   }
   std::vector<double> opening;
-  if (r.used_spatial) opening = MaskedOpening(s_of, valid_of, w, h, options.window_radius);
+  if (r.used_spatial) {
+    r.window_radius =
+        options.window_radius > 0
+            ? options.window_radius
+            : std::max(1, static_cast<int>(std::lround(options.window_scale *
+                                                       MedianDistanceToBorder(valid_of, w, h))));
+    opening = MaskedOpening(s_of, valid_of, w, h, r.window_radius);
+  }
   r.highlights = Image(w, h, 1);
   r.valid = Image(w, h, 1);
   for (int y = 0; y < h; ++y) {

@@ -61,8 +61,14 @@ struct HighlightOptions {
   // The spatial estimate: the opening of the smoothed S over a (2 window_radius + 1)^2 square of
   // valid pixels, against the pixel's own S. The window must be wider than a highlight (a
   // highlight wider than it survives the opening and is missed) and narrower than the tooth's
-  // diffuse features (a ridge narrower than it is removed and flagged).
-  int window_radius = 5;
+  // diffuse features (a ridge narrower than it is removed and flagged). Both scale with the
+  // tooth's size in the photo, so 0 (the default) takes the radius from the mask:
+  // window_scale times the median, over the valid pixels, of their chessboard distance to the
+  // nearest invalid pixel (or the image's edge), rounded, at least 1.
+  int window_radius = 0;
+  // 1.25 keeps the radius 5 tuned on the tests' sphere tooth (33 pixels across: median
+  // distance 4); an incisor's crown 60 pixels wide gets 11.
+  double window_scale = 1.25;
   // kAuto: the SUV share is used too where the diffuse chroma 1/k is at least this (yellow
   // media ~0.35, near-white literature-like ones 0.02-0.03).
   double min_chroma = 0.2;
@@ -73,6 +79,7 @@ struct HighlightResult {
   Image valid;               // one channel: input mask valid and not a highlight
   double diffuse_ratio = 0;  // k used
   bool used_suv = false, used_spatial = false;  // the shares that were thresholded
+  int window_radius = 0;                        // the spatial share's, when used
   int highlight_pixels = 0;
   int valid_pixels_in = 0;
 };

@@ -52,9 +52,11 @@ DEFINE_string(highlight_method, "auto",
               "diffuse chroma 1/k >= --highlight_min_chroma, spatial alone otherwise).");
 DEFINE_double(highlight_threshold, 0.25,
               "--highlights: a pixel is a highlight where its specular share exceeds this.");
-DEFINE_int32(highlight_window, 5,
+DEFINE_int32(highlight_window, 0,
              "--highlights: the spatial share's opening is over (2N+1)^2 valid pixels; N >= 1, "
-             "wider than a highlight, narrower than the tooth's diffuse features.");
+             "wider than a highlight, narrower than the tooth's diffuse features; 0: N from the "
+             "mask (the median distance of its pixels to its border), which scales with the "
+             "tooth's size in the photo.");
 DEFINE_double(highlight_min_chroma, 0.2,
               "--highlights with --highlight_method=auto: the diffuse chroma 1/k from which the "
               "SUV share is trusted too.");
@@ -222,9 +224,9 @@ int RunPhotos() {
       return Fail("--highlight_method=" + FLAGS_highlight_method +
                   ": expected auto, suv or spatial");
     }
-    if (highlight.window_radius < 1) {
+    if (highlight.window_radius < 0) {
       return Fail("--highlight_window=" + std::to_string(FLAGS_highlight_window) +
-                  ": must be >= 1 (the opening's half-width in pixels)");
+                  ": must be >= 1 (the opening's half-width in pixels) or 0 (from the mask)");
     }
     if (!FLAGS_light_scene.empty()) {
       if (!LightColorFromScene(FLAGS_light_scene, FLAGS_light, &highlight.light_color, &error)) {
@@ -304,13 +306,13 @@ int RunPhotos() {
     }
     std::fprintf(stderr,
                  "ivory_prepare: %s: %d highlight pixels of %d valid (diffuse ratio k = %.4g; "
-                 "%s) -> %s, %s\n",
+                 "%s; window radius %d) -> %s, %s\n",
                  p.source.c_str(), result.highlight_pixels, result.valid_pixels_in,
                  result.diffuse_ratio,
                  result.used_suv && result.used_spatial ? "SUV and spatial shares"
                  : result.used_suv                      ? "SUV share"
                                                         : "spatial share",
-                 mask_png.c_str(), check_png.c_str());
+                 result.window_radius, mask_png.c_str(), check_png.c_str());
   }
   return 0;
 }
