@@ -19,3 +19,6 @@ target_link_libraries(light_calibration_test PRIVATE ivory_render)
 add_executable(ivory_real_capture real_capture_main.cc)
 target_link_libraries(ivory_real_capture PRIVATE ivory_prepare gflags)
 add_dependencies(scene_assembly_test ivory_prepare_main)  # it runs the program
+# The stored renders of highlight_mask_test's incisor crown (too noisy to render in a test).
+target_compile_definitions(highlight_mask_test PRIVATE
+                           IVORY_HIGHLIGHT_TESTDATA="${CMAKE_CURRENT_SOURCE_DIR}/testdata")

@@ -9,6 +9,8 @@
 #include <cmath>
 #include <cstdio>
 
+#include "data/capture_rig.h"
+#include "data/synthetic_capture.h"
 #include "render/renderer.h"
 #include "tests/test_scenes.h"
 
@@ -39,6 +41,7 @@ TEST(HighlightTest, SpecularShareOfSyntheticPixels) {
   HighlightOptions options;
   options.light_color = light;
   options.smoothing_radius = 0;  // pixels of different shading side by side
+  options.window_radius = 5;     // a one-row photo has no tooth size to take the window from
   HighlightResult result;
   std::string error;
   ASSERT_TRUE(DetectHighlights(photo, nullptr, options, &result, &error)) << error;
@@ -84,6 +87,28 @@ TEST(HighlightTest, SpatialShareFindsACompactHighlightOnAGreyDome) {
   ASSERT_TRUE(DetectHighlights(photo(5.f), &mask, HighlightOptions(), &bright, &error)) << error;
   EXPECT_FALSE(dark.used_suv);  // grey: no chroma to trust
   EXPECT_TRUE(dark.used_spatial);
+  // The window from the mask: 1.25 times the median chessboard distance of the disc's pixels to
+  // the nearest pixel outside it, found here by brute force.
+  std::vector<int> distances;
+  for (int y = 0; y < size; ++y) {
+    for (int x = 0; x < size; ++x) {
+      if (mask.at(x, y, 0) == 0.f) continue;
+      int nearest = std::min({x + 1, y + 1, size - x, size - y});
+      for (int yy = 0; yy < size; ++yy) {
+        for (int xx = 0; xx < size; ++xx) {
+          if (mask.at(xx, yy, 0) == 0.f) {
+            nearest = std::min(nearest, std::max(std::abs(xx - x), std::abs(yy - y)));
+          }
+        }
+      }
+      distances.push_back(nearest);
+    }
+  }
+  std::nth_element(distances.begin(), distances.begin() + (distances.size() - 1) / 2,
+                   distances.end());
+  EXPECT_EQ(dark.window_radius,
+            static_cast<int>(std::lround(1.25 * distances[(distances.size() - 1) / 2])));
+  EXPECT_GE(dark.window_radius, 5);  // wider than the highlight (sigma 1 pixel)
   EXPECT_EQ(dark.highlights.pixels, bright.highlights.pixels);
   int far_flagged = 0;
   for (int y = 0; y < size; ++y) {
@@ -167,9 +192,10 @@ HighlightScore Score(const Scene& scene, const Image& tooth, int light, const Re
   score.flagged_without_highlights = double(on_image.highlight_pixels) / score.tooth_pixels;
   std::printf(
       "%s, light %d: %d tooth pixels, %d highlight pixels, recall %.3f, false positives %.3f of "
-      "the tooth (k %.3f, SUV %d, spatial %d); on the image pass %.3f flagged\n",
+      "the tooth (k %.3f, SUV %d, spatial %d, window %d); on the image pass %.3f flagged\n",
       name, light, score.tooth_pixels, score.truth_pixels, score.recall, score.false_positives,
-      result.diffuse_ratio, result.used_suv, result.used_spatial, score.flagged_without_highlights);
+      result.diffuse_ratio, result.used_suv, result.used_spatial, result.window_radius,
+      score.flagged_without_highlights);
   return score;
 }
 
@@ -251,6 +277,122 @@ TEST(HighlightTest, FindsTheHighlightsOfANearWhiteSphereTooth) {
     HighlightOptions suv;
     suv.method = HighlightMethod::kSuv;
     Score(scene, tooth, light, renders, suv, "near-white, SUV alone");
+  }
+}
+
+// ivory_synth's literature incisor (one tooth, the centre camera, no backdrop) as a real capture
+// images a tooth: the rig's frame at 4 x 64 x 48 pixels (the rig fits the focal length to the
+// frame; at 64 x 48 the tooth is 14 pixels wide) cropped to the crown, the rows below the
+// cervical centre (the root is in the gums of a real mouth), plus a 2-pixel margin: the crown
+// is ~60 pixels wide, 12 windows of the sphere tests' radius 5. A white and a warm point light
+// 1 m away on either side of the camera.
+constexpr double kIncisorZoom = 4;
+Scene IncisorCrownScene(Image* tooth) {
+  SyntheticCaptureOptions o;
+  o.teeth = 1;
+  o.cameras = 1;
+  o.lights = 2;
+  o.backdrop = false;
+  o.width = static_cast<int>(std::lround(64 * kIncisorZoom));
+  o.height = static_cast<int>(std::lround(48 * kIncisorZoom));
+  Scene scene, truth;
+  std::string error;
+  EXPECT_TRUE(BuildSyntheticCapture(o, &scene, &truth, &error)) << error;
+  if (scene.cameras.empty()) return scene;
+  const Image full = RasteriseMask(scene, 0);
+  Camera& camera = scene.cameras[0];
+  const Eigen::Vector2d cervical =
+      ProjectToPixel(camera, ToCamera(camera, Eigen::Vector3d::Zero()));
+  int x0 = full.width, y0 = full.height, x1 = -1, y1 = -1;
+  for (int y = 0; y < full.height; ++y) {
+    for (int x = 0; x < full.width; ++x) {
+      if (full.at(x, y, 0) == 0.f) continue;
+      x0 = std::min(x0, x), x1 = std::max(x1, x), y0 = std::min(y0, y), y1 = std::max(y1, y);
+    }
+  }
+  y0 = std::max(y0, static_cast<int>(std::floor(cervical.y())) + 2);
+  const int margin = 2;
+  x0 = std::max(0, x0 - margin), y0 = std::max(0, y0 - margin);
+  x1 = std::min(full.width - 1, x1 + margin), y1 = std::min(full.height - 1, y1 + margin);
+  camera.cx -= x0;
+  camera.cy -= y0;
+  camera.width = x1 - x0 + 1;
+  camera.height = y1 - y0 + 1;
+  Eigen::Vector3d lo = Eigen::Vector3d::Constant(1e300), hi = -lo;
+  for (const Eigen::Vector3d& p : scene.teeth[0].enamel_mesh.positions) {
+    lo = lo.cwiseMin(p);
+    hi = hi.cwiseMax(p);
+  }
+  const Eigen::Vector3d target = 0.5 * (lo + hi);  // the rig's
+  scene.lights[0].position = target + 1000 * Eigen::Vector3d(0.3, 0.3, 1).normalized();
+  scene.lights[1].position = target + 1000 * Eigen::Vector3d(-0.4, 0.1, 1).normalized();
+  scene.lights[1].intensity = scene.lights[0].intensity * Rgb(1.0, 0.95, 0.85);  // warmer
+  *tooth = RasteriseMask(scene, 0);
+  return scene;
+}
+
+// The crown's renders are stored (prepare/testdata): the literature media (g ~0.96, albedo
+// ~0.997) make the point light's connections spiky, and the truth, a difference of two renders,
+// is noise-dominated far above what a test can render in seconds: the crown's truth has 482
+// pixels at 256 spp and 119 at 2048 (white light), most of the 256-spp ones noise.
+constexpr int kIncisorSpp = 2048;
+std::string IncisorRenderPath(int light, const std::string& pass) {
+  return std::string(IVORY_HIGHLIGHT_TESTDATA) + "/incisor_crown_light" + std::to_string(light) +
+         "_" + pass + ".exr";
+}
+
+TEST(HighlightTest, FindsTheHighlightsOfTheLiteratureIncisorSeenClose) {
+  Image tooth;
+  const Scene scene = IncisorCrownScene(&tooth);
+  int x0 = tooth.width, x1 = -1;
+  for (int y = 0; y < tooth.height; ++y) {
+    for (int x = 0; x < tooth.width; ++x) {
+      if (tooth.at(x, y, 0) != 0.f) x0 = std::min(x0, x), x1 = std::max(x1, x);
+    }
+  }
+  EXPECT_GE(x1 - x0 + 1, 55);  // the crown many windows wide
+  for (int light = 0; light < 2; ++light) {
+    Renders renders;
+    std::string error;
+    ASSERT_TRUE(ReadImageRaw(IncisorRenderPath(light, "image"), &renders.image, &error)) << error;
+    ASSERT_TRUE(ReadImageRaw(IncisorRenderPath(light, "beauty"), &renders.beauty, &error)) << error;
+    for (const Image* render : {&renders.image, &renders.beauty}) {
+      ASSERT_EQ(render->width, tooth.width) << "stale test data: rerun DISABLED_RenderIncisorCrown";
+      ASSERT_EQ(render->height, tooth.height);
+      ASSERT_EQ(render->channels, 3);
+    }
+    const HighlightScore score =
+        Score(scene, tooth, light, renders, HighlightOptions(), "incisor crown, auto");
+    ExpectFound(score, light);
+    // For the record: the radius tuned on the 33-pixel sphere tooth is too narrow for a crown
+    // 60 pixels wide (its highlights survive the opening), and SUV alone (chroma noise).
+    HighlightOptions fixed;
+    fixed.window_radius = 5;
+    Score(scene, tooth, light, renders, fixed, "incisor crown, window 5");
+    HighlightOptions suv;
+    suv.method = HighlightMethod::kSuv;
+    Score(scene, tooth, light, renders, suv, "incisor crown, SUV alone");
+  }
+}
+
+// Writes the renders above into the current directory (about 5 minutes on 2 cores): from
+// prepare/testdata, ../../build/prepare/highlight_mask_test --gtest_also_run_disabled_tests
+// --gtest_filter='*RenderIncisorCrown*'
+TEST(HighlightTest, DISABLED_RenderIncisorCrown) {
+  Image tooth;
+  const Scene scene = IncisorCrownScene(&tooth);
+  std::string error;
+  auto renderer = Renderer::Create(scene, &error);
+  ASSERT_TRUE(renderer) << error;
+  for (int light = 0; light < 2; ++light) {
+    RenderOptions options;
+    options.spp = kIncisorSpp;
+    options.max_depth = 8;  // as the near-white sphere's
+    options.seed = 7 + light;
+    const Renders renders = RenderBothPasses(*renderer, light, options);
+    const std::string stem = "incisor_crown_light" + std::to_string(light);
+    ASSERT_TRUE(WriteExr(stem + "_image.exr", renders.image, &error)) << error;
+    ASSERT_TRUE(WriteExr(stem + "_beauty.exr", renders.beauty, &error)) << error;
   }
 }
 
