@@ -97,6 +97,14 @@ bool ReadPhotoCodes(const std::string& path, PhotoCodes* photo, std::string* err
     return false;
   }
   const OIIO::ImageSpec spec = in->spec();
+  // A raw file LibRaw refused (an unknown camera, a DNG under 22 pixels a side) can still open
+  // as a TIFF: its undecoded colour-filter mosaic, one channel, would read as a grey photo.
+  if (spec.get_int_attribute("tiff:PhotometricInterpretation") == 32803) {
+    *error = path +
+             ": a raw colour-filter-array mosaic that LibRaw (OIIO's raw plugin) did not decode; "
+             "convert it to a linear 16-bit TIFF with a raw converter";
+    return false;
+  }
   if (spec.deep || spec.depth > 1 || spec.width <= 0 || spec.height <= 0 || spec.nchannels <= 0) {
     *error = path + ": not a 2D image (deep, volume or empty)";
     return false;

@@ -8,6 +8,7 @@
 #include <Eigen/LU>
 #include <cmath>
 #include <fstream>
+#include <functional>
 #include <random>
 
 #include "tests/test_util.h"
@@ -118,7 +119,8 @@ TEST(LinearisationTest, SrgbPngsOfEightAndSixteenBitsRoundTrip) {
       const double err = std::abs(decoded.pixels[i] - linear[i]);
       worst_steps = std::max(worst_steps, err / (0.5 * step));
       // Exactly the IEC curve at the stored code.
-      EXPECT_NEAR(decoded.pixels[i], SrgbToLinear(float(code / full)), 3e-7) << i;  // OIIO: code * (1/full)
+      EXPECT_NEAR(decoded.pixels[i], SrgbToLinear(float(code / full)), 3e-7)
+          << i;  // OIIO: code * (1/full)
     }
     EXPECT_LE(worst_steps, 1.0) << bits << "-bit";
     // The same codes in a PNG tagged linear (gAMA 1): code / full, no curve.
@@ -243,6 +245,142 @@ TEST(PreparePhotosTest, NeverOverwritesAnInput) {
   WriteCodes(dir / "b.png", 2, 2, 8, std::vector<int>(12, 10), "sRGB");
   EXPECT_FALSE(PreparePhotos({dir / "b.png", dir / "b_linear.exr"}, options, &report, &error));
   EXPECT_NE(error.find("would be overwritten"), std::string::npos) << error;
+}
+
+// A minimal DNG (DNG 1.4, one uncompressed 16-bit RGGB mosaic in IFD 0, as the DNG
+// specification lays it out), written byte by byte: Debian has no DNG writer. The camera is
+// made linear sRGB: ColorMatrix1 (XYZ -> camera) is XYZ -> linear sRGB (D65), AsShotNeutral
+// (1, 1, 1), so LibRaw's camera-to-sRGB matrix is the identity. `rgb(x, y)` is the linear
+// value, in [0, 1] of white - black, that the mosaic samples at each site.
+void WriteDng(const std::string& path, int w, int h, int black, int white,
+              const std::function<Eigen::Vector3d(int, int)>& rgb) {
+  std::vector<uint8_t> mosaic;
+  for (int y = 0; y < h; ++y) {
+    for (int x = 0; x < w; ++x) {
+      const int channel = (y % 2) + (x % 2);  // R G / G B
+      const int code = black + static_cast<int>(std::lround(rgb(x, y)[channel] * (white - black)));
+      mosaic.push_back(code & 0xff);
+      mosaic.push_back(code >> 8);
+    }
+  }
+  struct Entry {
+    uint16_t tag, type;
+    uint32_t count;
+    std::vector<uint8_t> bytes;
+  };
+  std::vector<Entry> entries;
+  auto le = [](std::vector<uint8_t>* b, uint64_t v, int n) {
+    for (int i = 0; i < n; ++i) b->push_back((v >> (8 * i)) & 0xff);
+  };
+  auto add = [&](uint16_t tag, uint16_t type, std::vector<int64_t> values) {
+    const int size = type == 1 ? 1 : type == 3 ? 2 : 4;  // BYTE, SHORT, LONG / (S)RATIONAL parts
+    Entry e{tag, type, static_cast<uint32_t>(type >= 5 ? values.size() / 2 : values.size()), {}};
+    for (int64_t v : values) le(&e.bytes, static_cast<uint64_t>(v), size);
+    entries.push_back(e);
+  };
+  auto ascii = [&](uint16_t tag, const std::string& text) {
+    Entry e{tag, 2, static_cast<uint32_t>(text.size() + 1), {text.begin(), text.end()}};
+    e.bytes.push_back(0);
+    entries.push_back(e);
+  };
+  const double xyz_to_srgb[9] = {3.2404542, -1.5371385, -0.4985314, -0.9692660, 1.8760108,
+                                 0.0415560, 0.0556434,  -0.2040259, 1.0572252};
+  std::vector<int64_t> color_matrix;
+  for (double v : xyz_to_srgb)
+    color_matrix.insert(color_matrix.end(), {std::lround(v * 1e6), 1000000});
+  add(254, 4, {0});                                    // NewSubfileType: the main image
+  add(256, 4, {w});                                    // ImageWidth
+  add(257, 4, {h});                                    // ImageLength
+  add(258, 3, {16});                                   // BitsPerSample
+  add(259, 3, {1});                                    // Compression: none
+  add(262, 3, {32803});                                // PhotometricInterpretation: CFA
+  ascii(271, "ivory");                                 // Make
+  ascii(272, "synthetic");                             // Model
+  add(273, 4, {0});                                    // StripOffsets (patched below)
+  add(274, 3, {1});                                    // Orientation
+  add(277, 3, {1});                                    // SamplesPerPixel
+  add(278, 4, {h});                                    // RowsPerStrip
+  add(279, 4, {static_cast<int64_t>(mosaic.size())});  // StripByteCounts
+  add(284, 3, {1});                                    // PlanarConfiguration
+  add(33421, 3, {2, 2});                               // CFARepeatPatternDim
+  add(33422, 1, {0, 1, 1, 2});                         // CFAPattern: RGGB
+  add(50706, 1, {1, 4, 0, 0});                         // DNGVersion
+  add(50707, 1, {1, 1, 0, 0});                         // DNGBackwardVersion
+  ascii(50708, "ivory synthetic");                     // UniqueCameraModel
+  add(50714, 4, {black});                              // BlackLevel
+  add(50717, 4, {white});                              // WhiteLevel
+  add(50721, 10, color_matrix);                        // ColorMatrix1
+  add(50728, 5, {1, 1, 1, 1, 1, 1});                   // AsShotNeutral
+  add(50778, 3, {21});                                 // CalibrationIlluminant1: D65
+  std::vector<uint8_t> file = {'I', 'I', 42, 0};
+  le(&file, 8, 4);
+  const size_t ifd_size = 2 + 12 * entries.size() + 4;
+  std::vector<uint8_t> extra;  // values longer than 4 bytes, after the IFD
+  std::vector<std::vector<uint8_t>> fields;
+  for (const Entry& e : entries) {
+    std::vector<uint8_t> field = e.bytes;
+    if (field.size() > 4) {
+      const size_t offset = 8 + ifd_size + extra.size();
+      extra.insert(extra.end(), e.bytes.begin(), e.bytes.end());
+      if (extra.size() % 2) extra.push_back(0);
+      field.clear();
+      le(&field, offset, 4);
+    }
+    field.resize(4, 0);
+    fields.push_back(field);
+  }
+  const size_t data_offset = 8 + ifd_size + extra.size();
+  le(&file, entries.size(), 2);
+  for (size_t i = 0; i < entries.size(); ++i) {
+    le(&file, entries[i].tag, 2);
+    le(&file, entries[i].type, 2);
+    le(&file, entries[i].count, 4);
+    if (entries[i].tag == 273) {
+      fields[i].clear();
+      le(&fields[i], data_offset, 4);
+    }
+    file.insert(file.end(), fields[i].begin(), fields[i].end());
+  }
+  le(&file, 0, 4);  // no next IFD
+  file.insert(file.end(), extra.begin(), extra.end());
+  file.insert(file.end(), mosaic.begin(), mosaic.end());
+  std::ofstream out(path, std::ios::binary);
+  out.write(reinterpret_cast<const char*>(file.data()), static_cast<std::streamsize>(file.size()));
+}
+
+// A raw photo through LibRaw (OIIO's raw plugin): the mosaic's black level subtracted, scaled by
+// white - black, demosaiced, decoded linear, so the photo path gives the linear values the
+// mosaic sampled. Two flat halves; pixels 3 or more away from their edge (the demosaic
+// interpolates across it).
+TEST(RawPhotoTest, ADngIsReadAsTheLinearValuesItsMosaicSampled) {
+  TempDir dir("raw");
+  const int w = 32, h = 24, black = 256, white = 65535;
+  const Eigen::Vector3d left(0.2, 0.4, 0.6), right(0.5, 0.3, 0.1);
+  auto rgb = [&](int x, int) { return x < w / 2 ? left : right; };
+  WriteDng(dir / "photo.dng", w, h, black, white, rgb);
+  PhotoCodes photo;
+  std::string error;
+  ASSERT_TRUE(ReadPhotoCodes(dir / "photo.dng", &photo, &error)) << error;
+  EXPECT_EQ(photo.format, "raw");
+  EXPECT_EQ(photo.transfer.kind, Transfer::kLinear);
+  const Image linear = LinearRgb(photo);
+  ASSERT_EQ(linear.width, w);
+  ASSERT_EQ(linear.height, h);
+  double worst = 0;
+  for (int y = 3; y < h - 3; ++y) {
+    for (int x = 3; x < w - 3; ++x) {
+      if (std::abs(x + 0.5 - w / 2) < 3) continue;
+      for (int c = 0; c < 3; ++c)
+        worst = std::max(worst, std::abs(linear.at(x, y, c) - rgb(x, y)[c]));
+    }
+  }
+  EXPECT_LT(worst, 1e-3);  // measured 3e-5 (LibRaw's matrix from the 6-digit ColorMatrix1)
+  // Too small for LibRaw (it refuses images under 22 pixels a side), the same DNG is a plain TIFF
+  // to OIIO: a one-channel mosaic, which must not pass for a grey sRGB photo.
+  WriteDng(dir / "small.dng", 16, 16, black, white, rgb);
+  EXPECT_FALSE(ReadPhotoCodes(dir / "small.dng", &photo, &error));
+  EXPECT_NE(error.find("small.dng"), std::string::npos) << error;
+  EXPECT_NE(error.find("mosaic"), std::string::npos) << error;
 }
 
 }  // namespace
