@@ -297,6 +297,8 @@ TEST_F(PrepareCliTest, PhotosAndLightsBadInputExitsTwoWritingNothing) {
       {" --photos=" + dir_ / "photo.exr" + " --saturation=1.5", "--saturation", "(0, 1]"},
       {" --photos=" + dir_ / "photo.exr" + " --highlights --masks=" + dir_ / "small.exr",
        "small.exr", "the mask is 4x4 but"},
+      {" --photos=" + dir_ / "photo.exr" + " --highlights --highlight_window=-1",
+       "--highlight_window=-1", "or 0 (from the mask)"},
       {" --light_positions=" + dir_ / "lights.csv" + lights, "lights.csv", "line 2: y is missing"},
       {" --light_positions=" + dir_ / "lights.csv" + lights +
            " --reference_mask=" + dir_ / "small.exr",
