@@ -375,7 +375,7 @@ TEST(HighlightTest, FindsTheHighlightsOfTheLiteratureIncisorSeenClose) {
   }
 }
 
-// Writes the renders above into the current directory (about 5 minutes on 2 cores): from
+// Writes the renders above into the current directory (6 minutes here, niced): from
 // prepare/testdata, ../../build/prepare/highlight_mask_test --gtest_also_run_disabled_tests
 // --gtest_filter='*RenderIncisorCrown*'
 TEST(HighlightTest, DISABLED_RenderIncisorCrown) {
