@@ -12,8 +12,9 @@ namespace ivory {
 
 namespace {
 
-// A photo of more than this many render tiles is estimated in chunks of this many consecutive
-// tiles (the items that the processes share out; their terms are added in chunk order): it
+// A photo of more than this many render tiles is estimated in n = ceil(tiles / kChunkTiles)
+// chunks, chunk c the tiles t with t mod n = c (as SceneEvaluator's; the items that the
+// processes share out, their terms added in chunk order): it
 // bounds the dense Jacobians' memory (64 tiles x 256 pixels x 3 rows x P doubles) and lets one
 // large photo keep every process busy. Photos of at most this many tiles are one chunk.
 constexpr int kChunkTiles = 64;
@@ -38,9 +39,8 @@ std::vector<double> ChunkTerms(const VolumePathTracer& tracer, const ParameterLa
   const int tiles = RenderTileCount(camera.width, camera.height);
   const bool whole = NumChunks(camera) == 1;
   std::vector<char> traced(tiles, 0);
-  for (int t = chunk * kChunkTiles; t < std::min(tiles, (chunk + 1) * kChunkTiles); ++t) {
-    traced[t] = 1;
-  }
+  const int num_chunks = NumChunks(camera);
+  for (int t = chunk; t < tiles; t += num_chunks) traced[t] = 1;
   if (!whole) render.traced_tiles = &traced;
   // The chunk's pixels in row-major order: the Jacobians' row blocks.
   std::vector<size_t> pixels;

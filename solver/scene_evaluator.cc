@@ -103,30 +103,22 @@ int SceneEvaluator::NumChunks(int photo) const {
   return (tiles + options_.chunk_tiles - 1) / options_.chunk_tiles;
 }
 
-int SceneEvaluator::ChunkTiles(int photo) const {
-  const Camera& camera = scene_->cameras[scene_->images[photo].camera_index];
-  return NumChunks(photo) == 1 ? RenderTileCount(camera.width, camera.height)
-                               : options_.chunk_tiles;
-}
-
 std::vector<PhotoEvaluation> SceneEvaluator::EvaluateChunks(int index,
                                                             const std::vector<int>& chunks,
                                                             bool gradient, bool keep_render) const {
   const Photo& photo = scene_->images[index];
   CHECK(!photo.image.pixels.empty()) << "photo " << photo.file << " is not loaded";
   const int width = photo.image.width, height = photo.image.height;
-  const int tiles = RenderTileCount(width, height), per_chunk = ChunkTiles(index);
+  const int tiles = RenderTileCount(width, height), num_chunks = NumChunks(index);
   // The chunks' tiles are traced in one pass of each kind (all threads busy however small a
   // chunk); a pixel's estimate and a tile's gradient do not depend on which others are traced.
-  std::vector<int> slot(NumChunks(index), -1);  // chunk -> its place in `chunks`
+  std::vector<int> slot(num_chunks, -1);  // chunk -> its place in `chunks`
   std::vector<char> traced(tiles, 0);
   for (size_t i = 0; i < chunks.size(); ++i) {
-    CHECK(chunks[i] >= 0 && chunks[i] < NumChunks(index) && slot[chunks[i]] < 0)
-        << "chunk " << chunks[i] << " of " << NumChunks(index);
+    CHECK(chunks[i] >= 0 && chunks[i] < num_chunks && slot[chunks[i]] < 0)
+        << "chunk " << chunks[i] << " of " << num_chunks;
     slot[chunks[i]] = static_cast<int>(i);
-    for (int t = chunks[i] * per_chunk; t < std::min(tiles, (chunks[i] + 1) * per_chunk); ++t) {
-      traced[t] = 1;
-    }
+    for (int t = chunks[i]; t < tiles; t += num_chunks) traced[t] = 1;
   }
   RenderOptions render = options_.render;
   render.traced_tiles = &traced;
@@ -140,7 +132,7 @@ std::vector<PhotoEvaluation> SceneEvaluator::EvaluateChunks(int index,
   std::vector<Rgb> adjoint(rendered.size(), Rgb::Zero());
   for (int y = 0; y < height; ++y) {
     for (int x = 0; x < width; ++x) {
-      const int i = slot[RenderTileOf(x, y, width) / per_chunk];
+      const int i = slot[RenderTileOf(x, y, width) % num_chunks];
       if (i < 0) continue;
       ++pixels[i];
       const size_t p = size_t(y) * width + x;
@@ -185,7 +177,7 @@ std::vector<PhotoEvaluation> SceneEvaluator::EvaluateChunks(int index,
         share(gradient_stats, grad_options.spp > 0 ? grad_options.spp : scene_->render.spp, i);
     // The chunk's tiles' sums in tile order (for a photo of one chunk: RenderGradient's sum).
     std::vector<double> physical(layout_.size(), 0.0);
-    for (int t = chunks[i] * per_chunk; t < std::min(tiles, (chunks[i] + 1) * per_chunk); ++t) {
+    for (int t = chunks[i]; t < tiles; t += num_chunks) {
       for (const auto& [index_in_layout, value] : tile_gradients[t]) {
         physical[index_in_layout] += value;
       }
@@ -218,7 +210,7 @@ PhotoEvaluation SceneEvaluator::CombineChunks(int index, std::vector<PhotoEvalua
     std::vector<size_t> next(chunks.size(), 0);
     for (int y = 0; y < height; ++y) {
       for (int x = 0; x < width; ++x) {
-        const int c = RenderTileOf(x, y, width) / ChunkTiles(index);
+        const int c = RenderTileOf(x, y, width) % static_cast<int>(chunks.size());
         rendered[size_t(y) * width + x] = chunks[c].rendered[next[c]++];
       }
     }

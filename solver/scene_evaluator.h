@@ -31,12 +31,12 @@ struct SceneEvaluatorOptions {
   // it off (PhotoProblem::SetFitGroups).
   bool dentin_interface_term = true;
   // A photo of more than this many render tiles (kRenderTileSize squares) is evaluated in
-  // chunks of this many, contiguous in the renderer's tile order, and the processes of a
-  // distributed solve share the chunks out round robin (so that each gets some of the tooth's
-  // tiles and some of the background's): a few large photos still keep every process busy.
-  // Each process renders all its chunks of a photo in one pass. The chunks' sums are added in
-  // chunk order, so a fit depends on this value (at the level of rounding) but not on the
-  // process or thread count. 0: one chunk per photo.
+  // n = ceil(tiles / chunk_tiles) chunks, chunk c the tiles t with t mod n = c (interleaved:
+  // each holds some of the tooth and some of the background, so chunks cost alike), and the
+  // processes of a distributed solve share the chunks out: a few large photos still keep every
+  // process busy. Each process renders all its chunks of a photo in one pass. The chunks' sums
+  // are added in chunk order, so a fit depends on this value (at the level of rounding) but
+  // not on the process or thread count. 0: one chunk per photo.
   int chunk_tiles = 64;
 };
 
@@ -101,11 +101,9 @@ class SceneEvaluator {
 
  private:
   void ForgetEvaluations() const { stored_.clear(); }
-  // Render tiles per chunk of a photo (the last chunk may have fewer).
-  int ChunkTiles(int photo) const;
   // Chunks `chunks` (distinct) of a photo, in one image pass and one gradient pass over their
-  // tiles: for each, its pixels' loss terms (batches by the pixel's index in the whole photo),
-  // the gradient of those terms (physical only; its tiles' sums in tile order), its pixels'
+  // tiles: for each, its pixels' loss terms (row-major; batches by the pixel's index in the
+  // photo), their gradient (physical only; its tiles' sums in tile order), its pixels'
   // renders in row-major order when requested, and its share of the passes' statistics.
   std::vector<PhotoEvaluation> EvaluateChunks(int photo, const std::vector<int>& chunks,
                                               bool gradient, bool keep_render) const;

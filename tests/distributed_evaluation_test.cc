@@ -113,7 +113,7 @@ TEST(DistributedEvaluationTest, StoredResultsFollowTheState) {
 // items that the processes share out): the renders are the whole photo's bit for bit, the loss,
 // its batches and the gradient equal the whole photo's to rounding (the chunks' sums added in
 // chunk order), and EvaluatePhotos returns EvaluatePhoto's chunked result bit for bit.
-// 3 x 3 tiles: chunk_tiles 4 gives 3 chunks (tiles 0-3, 4-7, 8), 1 gives 9.
+// 3 x 3 tiles: chunk_tiles 4 gives 3 chunks (tiles 0 3 6, 1 4 7, 2 5 8), 1 gives 9.
 TEST(DistributedEvaluationTest, ChunksOfAPhotoAddUpToTheWholePhoto) {
   Scene scene = TwoPhotoScene();
   scene.cameras[0] = testing::LookAtCamera("c", {0, 0, 60}, 40, 36, 120);  // 3 x 3 tiles
