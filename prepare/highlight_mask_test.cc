@@ -228,6 +228,25 @@ Scene SphereToothScene(const Medium& enamel, const Medium& dentin, Image* tooth)
   return scene;
 }
 
+// Both passes of the sphere tooth under each of its two lights (light l at seed first_seed + l),
+// at 128 spp: the truth is the difference of two Monte Carlo renders, and below ~100 spp its
+// noise alone passes the thresholds on pixels beside the highlights (yellow media: recall
+// 0.61-0.69 at 32 spp, 0.89-0.94 at 64, 1.0 at 128).
+std::vector<Renders> RenderSphereTooth(const Scene& scene, int max_depth, uint64_t first_seed) {
+  std::string error;
+  auto renderer = Renderer::Create(scene, &error);
+  EXPECT_TRUE(renderer) << error;
+  std::vector<Renders> out;
+  for (int light = 0; renderer && light < 2; ++light) {
+    RenderOptions options;
+    options.spp = 128;
+    options.max_depth = max_depth;
+    options.seed = first_seed + light;
+    out.push_back(RenderBothPasses(*renderer, light, options));
+  }
+  return out;
+}
+
 TEST(HighlightTest, FindsTheBeautyPassHighlightsOfARenderedTooth) {
   // Yellow, absorbing media of achromatic extinction: the colour comes from the albedos, so the
   // Monte Carlo noise of the colour (spectral MIS weights) stays small, and |UV| is ~1/3 of S.
@@ -235,20 +254,12 @@ TEST(HighlightTest, FindsTheBeautyPassHighlightsOfARenderedTooth) {
   const Scene scene =
       SphereToothScene(testing::MakeMedium(Rgb::Constant(4.0), Rgb(0.85, 0.7, 0.5)),
                        testing::MakeMedium(Rgb::Constant(8.0), Rgb(0.8, 0.6, 0.4)), &tooth);
-  std::string error;
-  auto renderer = Renderer::Create(scene, &error);
-  ASSERT_TRUE(renderer) << error;
+  // max_depth 4: the media absorb, deeper paths add little.
+  const std::vector<Renders> renders = RenderSphereTooth(scene, /*max_depth=*/4, 3);
+  ASSERT_EQ(renders.size(), 2u);
   for (int light = 0; light < 2; ++light) {
-    RenderOptions options;
-    // The truth is the difference of two Monte Carlo renders: below ~100 spp its noise alone
-    // passes the thresholds on pixels beside the highlights (recall 0.61-0.69 at 32 spp,
-    // 0.89-0.94 at 64, 1.0 at 128 with these media).
-    options.spp = 128;
-    options.max_depth = 4;  // the media absorb: deeper paths add little
-    options.seed = 3 + light;
-    const HighlightScore score =
-        Score(scene, tooth, light, RenderBothPasses(*renderer, light, options), HighlightOptions(),
-              "yellow, auto (SUV and spatial)");
+    const HighlightScore score = Score(scene, tooth, light, renders[light], HighlightOptions(),
+                                       "yellow, auto (SUV and spatial)");
     ASSERT_GT(score.tooth_pixels, 300);
     ExpectFound(score, light);
   }
@@ -261,15 +272,11 @@ TEST(HighlightTest, FindsTheHighlightsOfANearWhiteSphereTooth) {
   const Scene scene =
       SphereToothScene(testing::MakeMedium(Rgb(1.0, 1.2, 1.5), Rgb(0.99, 0.98, 0.97)),
                        testing::MakeMedium(Rgb(3, 3.5, 4), Rgb(0.95, 0.9, 0.8)), &tooth);
-  std::string error;
-  auto renderer = Renderer::Create(scene, &error);
-  ASSERT_TRUE(renderer) << error;
+  // max_depth 8: albedos near 1, longer paths than the yellow media's.
+  const std::vector<Renders> all = RenderSphereTooth(scene, /*max_depth=*/8, 5);
+  ASSERT_EQ(all.size(), 2u);
   for (int light = 0; light < 2; ++light) {
-    RenderOptions options;
-    options.spp = 128;
-    options.max_depth = 8;  // albedos near 1: longer paths than the yellow media's
-    options.seed = 5 + light;
-    const Renders renders = RenderBothPasses(*renderer, light, options);
+    const Renders& renders = all[light];
     const HighlightScore score =
         Score(scene, tooth, light, renders, HighlightOptions(), "near-white, auto (spatial)");
     ExpectFound(score, light);
