@@ -10,6 +10,12 @@ int RenderTileCount(int width, int height) {
          ((height + kRenderTileSize - 1) / kRenderTileSize);
 }
 
+int RenderChunkCount(int width, int height, int chunk_tiles) {
+  const int tiles = RenderTileCount(width, height);
+  if (chunk_tiles <= 0 || tiles <= chunk_tiles) return 1;
+  return (tiles + chunk_tiles - 1) / chunk_tiles;
+}
+
 std::unique_ptr<Renderer> Renderer::Create(const Scene& scene, std::string* error) {
   if (scene.cameras.empty()) {
     *error = "the scene has no cameras: nothing to render";

@@ -19,6 +19,10 @@ namespace ivory {
 // them (RenderOptions::traced_tiles), which the distributed solve shares out.
 constexpr int kRenderTileSize = 16;
 int RenderTileCount(int width, int height);
+// Chunks of an image's tiles for the distributed solve: n = ceil(tiles / chunk_tiles) of them
+// when the image has more than chunk_tiles tiles (else, or for chunk_tiles <= 0, one), chunk c
+// the tiles t with t mod n = c (interleaved, so that chunks cost alike).
+int RenderChunkCount(int width, int height, int chunk_tiles);
 // The tile of pixel (x, y) of an image `width` pixels wide.
 inline int RenderTileOf(int x, int y, int width) {
   return (y / kRenderTileSize) * ((width + kRenderTileSize - 1) / kRenderTileSize) +

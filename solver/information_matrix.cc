@@ -13,15 +13,14 @@ namespace ivory {
 namespace {
 
 // A photo of more than this many render tiles is estimated in n = ceil(tiles / kChunkTiles)
-// chunks, chunk c the tiles t with t mod n = c (as SceneEvaluator's; the items that the
-// processes share out, their terms added in chunk order): it
-// bounds the dense Jacobians' memory (64 tiles x 256 pixels x 3 rows x P doubles) and lets one
-// large photo keep every process busy. Photos of at most this many tiles are one chunk.
+// chunks, chunk c the tiles t with t mod n = c (RenderChunkCount, as SceneEvaluator's; the items
+// that the processes share out, their terms added in chunk order): it bounds the dense Jacobians'
+// memory (64 tiles x 256 pixels x 3 rows x P doubles) and lets one large photo keep every process
+// busy. Photos of at most this many tiles are one chunk.
 constexpr int kChunkTiles = 64;
 
 int NumChunks(const Camera& camera) {
-  const int tiles = RenderTileCount(camera.width, camera.height);
-  return tiles <= kChunkTiles ? 1 : (tiles + kChunkTiles - 1) / kChunkTiles;
+  return RenderChunkCount(camera.width, camera.height, kChunkTiles);
 }
 
 // One chunk of one photo's terms of the estimate, flattened: information (n x n), null variance

@@ -98,9 +98,7 @@ double BatchSumStandardError(const std::array<double, kLossBatches>& batches) {
 
 int SceneEvaluator::NumChunks(int photo) const {
   const Camera& camera = scene_->cameras[scene_->images[photo].camera_index];
-  const int tiles = RenderTileCount(camera.width, camera.height);
-  if (options_.chunk_tiles <= 0 || tiles <= options_.chunk_tiles) return 1;
-  return (tiles + options_.chunk_tiles - 1) / options_.chunk_tiles;
+  return RenderChunkCount(camera.width, camera.height, options_.chunk_tiles);
 }
 
 std::vector<PhotoEvaluation> SceneEvaluator::EvaluateChunks(int index,
@@ -148,8 +146,8 @@ std::vector<PhotoEvaluation> SceneEvaluator::EvaluateChunks(int index,
     }
   }
   VolumePathTracer::TileGradients tile_gradients;
-  RenderOptions grad_options = render;
   if (gradient) {
+    RenderOptions grad_options = render;
     if (options_.gradient_spp > 0) grad_options.spp = options_.gradient_spp;
     GradientPassOptions gopts;
     gopts.reuse_image_samples = options_.reuse_image_samples;
@@ -160,21 +158,20 @@ std::vector<PhotoEvaluation> SceneEvaluator::EvaluateChunks(int index,
   uint64_t all_pixels = 0;
   for (uint64_t n : pixels) all_pixels += n;
   // A chunk's share of the passes' time and Embree queries: its share of the pixels.
-  auto share = [&](const RenderStats& s, int spp, size_t i) {
+  auto share = [&](const RenderStats& s, size_t i) {
     RenderStats c;
     const double f = all_pixels > 0 ? double(pixels[i]) / all_pixels : 0.0;
     c.seconds = s.seconds * f;
     c.rays = static_cast<uint64_t>(std::llround(double(s.rays) * f));
-    c.paths = pixels[i] * uint64_t(spp);
+    c.paths = all_pixels > 0 ? s.paths / all_pixels * pixels[i] : 0;  // spp per pixel: exact
     c.threads_used = s.threads_used;
     return c;
   };
   for (size_t i = 0; i < chunks.size(); ++i) {
     out[i].loss = sums[i] / normaliser_;
-    out[i].image_stats = share(image_stats, render.spp > 0 ? render.spp : scene_->render.spp, i);
+    out[i].image_stats = share(image_stats, i);
     if (!gradient) continue;
-    out[i].gradient_stats =
-        share(gradient_stats, grad_options.spp > 0 ? grad_options.spp : scene_->render.spp, i);
+    out[i].gradient_stats = share(gradient_stats, i);
     // The chunk's tiles' sums in tile order (for a photo of one chunk: RenderGradient's sum).
     std::vector<double> physical(layout_.size(), 0.0);
     for (int t = chunks[i]; t < tiles; t += num_chunks) {
