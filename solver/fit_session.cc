@@ -569,7 +569,39 @@ bool FitSession::RunGaussNewtonStage(int stage, bool* interrupted, std::string* 
   // The step test: the candidate's training loss with this step's seeds against the current
   // point's (the batch losses its gradient evaluation left), summed over photos per pixel batch;
   // the batches' spread gives the standard error of the change.
-  if (options_.step_test) {
+  // Variance-free variant (SceneEvaluator::VarianceFreeBatchLoss); the current point's batches
+  // are rendered once per point and seed.
+  const auto cross_batches = [&](bool* finite) {
+    return evaluator_->VarianceFreeBatchLoss(training_, finite);
+  };
+  std::vector<double> cross_at;  // the point and seed cross_current belongs to
+  uint64_t cross_seed = 0;
+  std::array<double, kLossBatches> cross_current{};
+  bool cross_current_finite = true;
+  if (options_.step_test && options_.step_test_variance_free) {
+    minimizer.candidate_loss_change = [&](double* change, double* se) {
+      const std::vector<double> evaluated = evaluator_->Unconstrained();
+      if (evaluated != cross_at || evaluator_->options().render.seed != cross_seed) {
+        cross_current_finite = true;
+        cross_current = cross_batches(&cross_current_finite);
+        cross_at = evaluated;
+        cross_seed = evaluator_->options().render.seed;
+      }
+      evaluator_->SetUnconstrained(problem_->u().data());
+      bool finite = cross_current_finite;
+      const std::array<double, kLossBatches> candidate = cross_batches(&finite);
+      evaluator_->SetUnconstrained(evaluated.data());  // the logged row is the evaluated point
+      std::array<double, kLossBatches> d{};
+      double sum = 0;
+      for (int b = 0; b < kLossBatches; ++b) {
+        d[b] = candidate[b] - cross_current[b];
+        sum += d[b];
+      }
+      *change = 0.5 * sum;  // costs are ½ ρ
+      *se = 0.5 * BatchSumStandardError(d);
+      return finite && std::isfinite(sum);
+    };
+  } else if (options_.step_test) {
     minimizer.candidate_loss_change = [&](double* change, double* se) {
       const std::vector<double> evaluated = evaluator_->Unconstrained();
       evaluator_->SetUnconstrained(problem_->u().data());

@@ -75,6 +75,14 @@ struct FitOptions {
   // Gauss–Newton takes a step only when the training loss at the candidate, rendered with the
   // step's own seeds, did not rise beyond its standard error (GaussNewtonOptions::acceptance_sds).
   bool step_test = true;
+  // The step test's loss without the render's own variance: the current point and each
+  // candidate rendered twice at half the spp with two independent seeds (common to both
+  // points), ρ̂ = (1/M) Σ (C₁ − K)(C₂ − K), whose expectation is (E[C] − K)² alone. The plain
+  // test's (C − K)² also holds Var C, which grows with σt and the albedo: near the optimum a step
+  // toward the truth can raise it by more than it lowers the bias, and the test then rejects it
+  // (measured on scripts/demo.sh's capture with a 128-spp matrix). Costs about one image pass
+  // more per iteration.
+  bool step_test_variance_free = false;
   PhysicalStepLimits step_limits;  // Gauss–Newton's largest step per parameter, in its own terms
   // Both stochastic minimisers watch the held-out loss (a fixed seed) and go back to the best
   // iterate, damped, when it keeps rising. Needs held-out photos and holdout_every > 0.

@@ -6,6 +6,7 @@
 #include <cmath>
 #include <cstring>
 
+#include "render/path_sampler.h"
 #include "solver/distributed.h"
 
 namespace ivory {
@@ -347,6 +348,37 @@ std::vector<PhotoEvaluation> SceneEvaluator::EvaluatePhotos(const std::vector<in
     for (auto& [photo, e] : fresh) stored_[photo] = std::move(e);
   }
   return out;
+}
+
+std::array<double, kLossBatches> SceneEvaluator::VarianceFreeBatchLoss(
+    const std::vector<int>& photos, bool* finite) {
+  const uint64_t seed = options_.render.seed;
+  const int spp = options_.render.spp;
+  std::vector<std::vector<PhotoEvaluation>> halves;
+  set_spp(std::max(1, spp / 2));
+  for (uint64_t stream : {0x5851f42d4c957f2dull, 0x14057b7ef767814full}) {
+    set_seed(MixBits(seed ^ stream));
+    halves.push_back(EvaluatePhotos(photos, false, /*keep_render=*/true));
+  }
+  set_spp(spp);
+  set_seed(seed);
+  std::array<double, kLossBatches> batches{};
+  for (size_t i = 0; i < photos.size(); ++i) {
+    const Photo& photo = scene_->images[photos[i]];
+    const std::vector<Rgb>& a = halves[0][i].rendered;
+    const std::vector<Rgb>& b = halves[1][i].rendered;
+    CHECK(a.size() == b.size() && a.size() * 3 == photo.image.pixels.size())
+        << "photo " << photo.file << ": the renders do not match the photo";
+    for (size_t p = 0; p < a.size(); ++p) {
+      if (!photo.mask.pixels.empty() && photo.mask.pixels[p] == 0) continue;
+      const Rgb ref(photo.image.pixels[3 * p], photo.image.pixels[3 * p + 1],
+                    photo.image.pixels[3 * p + 2]);
+      const double term = ((a[p] - ref) * (b[p] - ref)).sum();
+      *finite = *finite && std::isfinite(term);
+      batches[p % kLossBatches] += term / normaliser_;
+    }
+  }
+  return batches;
 }
 
 }  // namespace ivory

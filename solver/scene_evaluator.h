@@ -99,6 +99,15 @@ class SceneEvaluator {
   std::vector<PhotoEvaluation> EvaluatePhotos(const std::vector<int>& photos, bool gradient,
                                               bool keep_render = false) const;
 
+  // Collective, as EvaluatePhotos: the loss of `photos` at the current parameters without the
+  // render's own variance, by batch (pixel p in batch p mod kLossBatches; the batches sum to
+  // it): two renders of half the spp (at least 1) with independent seeds derived from the
+  // current one, ρ̂ = (1/M) Σ (C₁ − Cref)(C₂ − Cref), whose expectation is (1/M) Σ (E[C] − Cref)²
+  // while that of ρ also holds Var C. The same seed at two points gives common random numbers.
+  // *finite becomes false when a term is not finite. The seed and spp are left as they were.
+  std::array<double, kLossBatches> VarianceFreeBatchLoss(const std::vector<int>& photos,
+                                                         bool* finite);
+
  private:
   void ForgetEvaluations() const { stored_.clear(); }
   // Chunks `chunks` (distinct) of a photo, in one image pass and one gradient pass over their

@@ -105,6 +105,11 @@ DEFINE_bool(gn_step_test, true,
             "gauss_newton: take a step only when the training loss at the candidate, rendered "
             "with the step's own seeds (common random numbers), did not rise beyond its standard "
             "error; otherwise halve it (up to 3 times) and shrink later steps (a trust region).");
+DEFINE_bool(gn_step_test_variance_free, false,
+            "gauss_newton: the step test's loss without the render's own variance (which grows "
+            "with sigma_t and the albedo and can make a step toward the truth look like a rise): "
+            "each point rendered twice at half --spp with independent seeds, loss (C1 - K)(C2 - "
+            "K). About one image pass more per iteration.");
 DEFINE_double(max_sigma_t_change, ivory::PhysicalStepLimits().sigma_t_relative,
               "gauss_newton: largest relative change of an extinction sigma_t in one step.");
 DEFINE_double(max_one_minus_albedo_change, ivory::PhysicalStepLimits().one_minus_albedo_relative,
@@ -472,6 +477,7 @@ int Main() {
   fopts.hessian_spp = FLAGS_hessian_spp;
   fopts.hessian_hold_below_z = FLAGS_gn_hold_below_z;
   fopts.step_test = FLAGS_gn_step_test;
+  fopts.step_test_variance_free = FLAGS_gn_step_test_variance_free;
   fopts.step_limits.sigma_t_relative = FLAGS_max_sigma_t_change;
   fopts.step_limits.one_minus_albedo_relative = FLAGS_max_one_minus_albedo_change;
   fopts.step_limits.surface_mm = FLAGS_max_surface_mm;

@@ -1,9 +1,11 @@
 // SceneEvaluator::EvaluatePhotos (what the processes of `mpirun ivory_solve` exchange, and what
 // Ceres' cost functions then read): its results are EvaluatePhoto's bit for bit, and a stored
 // result never outlives the state it was rendered at (a stale one would hand Ceres the loss of
-// another seed or point). In one process; tests/mpi_solve_test.sh runs several.
+// another seed or point). In one process; tests/mpi_solve_test.sh runs several. Also the loss
+// without the render's variance that Gauss–Newton's step test can use.
 #include <gtest/gtest.h>
 
+#include <cmath>
 #include <cstring>
 #include <vector>
 
@@ -209,6 +211,112 @@ TEST(DistributedEvaluationTest, InformationOfALargePhotoByChunks) {
   EXPECT_LT((chunked.information - information).norm(), 1e-12 * information.norm());
   EXPECT_LT((chunked.weighted - weighted).norm(), 1e-12 * weighted.norm());
   EXPECT_LT((chunked.null_variance - null_variance).norm(), 1e-12 * null_variance.norm());
+}
+
+// SceneEvaluator::VarianceFreeBatchLoss is (1/M) Σ (C₁ − K)(C₂ − K) of two independent half-spp
+// renders: its expectation is the squared bias alone. The photos here are a 512-spp render of
+// the scene itself (another seed), so the squared bias is the reference's own noise, at most
+// 8/512 of the 8-spp render's variance V₈ (less with stratified samples); the plain loss ρ
+// holds V₈ as well. V₈ is measured independently, from the per-pixel spread of the 8-spp renders
+// over the seeds. Half of photo 1 is masked where its reference is 10: a mask ignored would add
+// ~100 per pixel-channel. What it would miss: nothing about the seeds' derivation beyond their
+// independence (the halves sharing a seed would give 2 V₈).
+TEST(VarianceFreeLossTest, HasTheSquaredBiasAloneAsItsExpectation) {
+  Scene scene = TwoPhotoScene();
+  {
+    SceneEvaluatorOptions reference = Options();
+    reference.render.spp = 512;
+    reference.render.seed = 99;
+    const SceneEvaluator high(scene, reference);
+    for (int i = 0; i < 2; ++i) {
+      const std::vector<Rgb> c = high.EvaluatePhoto(i, false, true).rendered;
+      for (size_t p = 0; p < c.size(); ++p) {
+        for (int k = 0; k < 3; ++k) scene.images[i].image.pixels[3 * p + k] = float(c[p][k]);
+      }
+    }
+  }
+  Photo& masked = scene.images[1];
+  masked.mask = Image(masked.image.width, masked.image.height, 1);
+  for (size_t p = 0; p < masked.mask.pixels.size(); ++p) {
+    const bool valid = p % 2 == 0;
+    masked.mask.pixels[p] = valid ? 1.0f : 0.0f;
+    if (!valid) {
+      for (int k = 0; k < 3; ++k) masked.image.pixels[3 * p + k] = 10.0f;
+    }
+  }
+  SceneEvaluatorOptions options = Options();
+  options.render.spp = 8;
+  SceneEvaluator evaluator(scene, options);
+  const std::vector<int> photos = {0, 1};
+  constexpr int kSeeds = 32;
+  std::vector<double> plain, variance_free, difference;
+  // Per seed, the valid pixel-channels of both photos' 8-spp renders, in one row.
+  std::vector<std::vector<double>> renders;
+  for (int s = 0; s < kSeeds; ++s) {
+    evaluator.set_seed(1000 + s);
+    const std::vector<PhotoEvaluation> e = evaluator.EvaluatePhotos(photos, false, true);
+    double rho = 0;
+    renders.emplace_back();
+    for (int i = 0; i < 2; ++i) {
+      rho += e[i].loss;
+      const Image& mask = evaluator.scene().images[i].mask;
+      for (size_t p = 0; p < e[i].rendered.size(); ++p) {
+        if (!mask.pixels.empty() && mask.pixels[p] == 0) continue;
+        for (int k = 0; k < 3; ++k) renders.back().push_back(e[i].rendered[p][k]);
+      }
+    }
+    bool finite = true;
+    const std::array<double, kLossBatches> batches =
+        evaluator.VarianceFreeBatchLoss(photos, &finite);
+    ASSERT_TRUE(finite);
+    EXPECT_EQ(evaluator.options().render.seed, uint64_t(1000 + s));  // left as it was
+    EXPECT_EQ(evaluator.options().render.spp, 8);
+    double rho_free = 0;
+    for (double b : batches) rho_free += b;
+    plain.push_back(rho);
+    variance_free.push_back(rho_free);
+    difference.push_back(rho - rho_free);
+  }
+  // V₈ = (1/M) Σ_valid per-pixel variance from the spread over the seeds: Σ_s w_s / (N − 1)
+  // with w_s = (1/M) Σ_j (x_sj − x̄_j)², nearly independent over s, whence its standard error.
+  const size_t m = renders[0].size();
+  ASSERT_EQ(double(m), evaluator.normaliser());
+  std::vector<double> centre(m, 0.0), w(kSeeds, 0.0);
+  for (const auto& r : renders) {
+    for (size_t j = 0; j < m; ++j) centre[j] += r[j] / kSeeds;
+  }
+  for (int s = 0; s < kSeeds; ++s) {
+    for (size_t j = 0; j < m; ++j)
+      w[s] += (renders[s][j] - centre[j]) * (renders[s][j] - centre[j]);
+    w[s] /= m;
+  }
+  auto mean_and_se = [](const std::vector<double>& v, double* se) {
+    double m = 0, q = 0;
+    for (double x : v) m += x;
+    m /= v.size();
+    for (double x : v) q += (x - m) * (x - m);
+    *se = std::sqrt(q / (v.size() - 1) / v.size());
+    return m;
+  };
+  double se_free = 0, se_plain = 0, se_difference = 0;
+  const double mean_free = mean_and_se(variance_free, &se_free);
+  const double mean_plain = mean_and_se(plain, &se_plain);
+  const double mean_difference = mean_and_se(difference, &se_difference);
+  double se_w = 0;
+  const double variance = mean_and_se(w, &se_w) * kSeeds / (kSeeds - 1);
+  const double se_variance = se_w * kSeeds / (kSeeds - 1);
+  std::printf(
+      "V8 %.4g +- %.2g; plain loss %.4g +- %.2g, minus variance-free %.4g +- %.2g; "
+      "variance-free %.4g +- %.2g; bias bound %.3g\n",
+      variance, se_variance, mean_plain, se_plain, mean_difference, se_difference, mean_free,
+      se_free, variance * 8 / 512);
+  ASSERT_GT(variance, 0);
+  EXPECT_GT(mean_free, -3 * se_free);
+  EXPECT_LT(mean_free, variance * 8 / 512 + 3 * se_free);
+  // What it removed is the render's variance.
+  EXPECT_NEAR(mean_difference, variance,
+              3 * std::sqrt(se_difference * se_difference + se_variance * se_variance));
+  EXPECT_GT(mean_plain, mean_free + 10 * se_difference);
 }
 
 }  // namespace

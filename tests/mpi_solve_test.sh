@@ -78,6 +78,10 @@ case "$mode" in
     same two one
     same three one
     grep -q "distributed solve: 3 processes" "$work/three.log" || fail "not 3 processes"
+    # The variance-free step test renders every point twice more, collectively.
+    run free_one 0 --iterations=3 --gn_step_test_variance_free
+    run free_two 2 --iterations=3 --gn_step_test_variance_free
+    same free_two free_one
     ;;
   adam)
     run one 0 --optimizer=adam --iterations=3
