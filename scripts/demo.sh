@@ -19,17 +19,21 @@ start_time=$(date +%s)
 if [ ! -f "$out/capture/truth.json" ]; then
   echo "demo: synthesising the capture (24 photos, 128x96, 64 spp) ..."
   "$build_dir/data/ivory_synth" --out="$out/capture" --teeth=1 --cameras=3 --lights=8 \
-    --width=128 --height=96 --spp=64 --seed=3 --start_offset=${DEMO_START_OFFSET:--0.5}
+    --width=128 --height=96 --spp=64 --seed=${DEMO_SEED:-3} --start_offset=${DEMO_START_OFFSET:--0.5}
 fi
 
 # ---- 2. The fit: enamel and dentin extinction and albedo and the surface absorption (the truth
 # has a stain layer the start lacks), at half resolution; lights L06 and L07 of every camera are
 # never seen by the fit (held-out loss every 4 iterations). The comparison images are 64x48
-# fits shown 4x (256 px per panel).
+# fits shown 4x (256 px per panel). The Gauss–Newton matrix at the solver's default 64 spp (at 16
+# its σt entries are noise and σt stays far off) and the step test without the render's own
+# variance (which is larger at the truth than at a too-absorbing fit): README, "demo".
 echo "demo: fitting ($iterations Gauss-Newton iterations) ..."
 "$build_dir/solver/ivory_solve" --scene="$out/capture/scene.json" --out="$out/fit" \
   --iterations="$iterations" --downsample=2 --fit=enamel,dentin,surface \
-  --holdout=light:L06,light:L07 --holdout_every=4 --hessian_spp=16 | tee "$out/fit.txt"
+  --holdout=light:L06,light:L07 --holdout_every=4 --gn_step_test_variance_free \
+  --report_standard_errors |
+  tee "$out/fit.txt"
 
 # ---- 3. Did the fit move towards the truth? The per-group table on stdout has each group's
 # median error at the start and at the end.
@@ -51,6 +55,33 @@ for group in enamel.sigma_t enamel.albedo dentin.sigma_t dentin.albedo; do
     verdict=1
   fi
 done
+# How well the photos determine each group at the fitted values (solver/parameter_covariance.h,
+# written by --report_standard_errors): an error smaller than a few standard errors is as close
+# as this capture can tell, and a group the photos do not identify can only move by chance (the
+# identified groups' errors hold the unidentified ones at their values, so they are a floor).
+if command -v python3 > /dev/null && [ -f "$out/fit/standard_errors.json" ]; then
+  echo "demo: what the photos determine at the fitted values (fit/standard_errors.json):"
+  python3 - "$out/fit/standard_errors.json" <<'PY'
+import json, statistics, sys
+groups = {}
+for p in json.load(open(sys.argv[1]))["parameters"]:
+    name = p["parameter"].split("].", 1)[1].split("[")[0]  # e.g. enamel.albedo
+    groups.setdefault(name, []).append(p)
+for name, ps in groups.items():
+    known = [p["relative_error"] for p in ps if p["identified"]]
+    unknown = len(ps) - len(known)
+    line = f"  {name}: "
+    if known:
+        line += f"median relative standard error {statistics.median(known):.4f}"
+        line += f" over {len(known)} identified scalar(s)"
+    if unknown:
+        line += ("; " if known else "") + f"{unknown} scalar(s) not identified by these photos"
+    top = max(ps, key=lambda p: abs(p["correlation"]))
+    line += f"; strongest correlation {top['correlation']:+.2f} with"
+    line += f" {top['most_correlated'].split('].', 1)[1]}"
+    print(line)
+PY
+fi
 if [ "$verdict" -eq 0 ]; then
   echo "demo: every extinction and albedo group ended closer to the truth than it started"
 else
