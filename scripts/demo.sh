@@ -1,8 +1,8 @@
 #!/usr/bin/env bash
-# The main job, end to end, in under 10 minutes on 2 cores after the build: synthesise a capture
-# with known ground truth (one incisor, 3 cameras x 8 lights, 128x96), fit it with ivory_solve's
-# default optimiser (Gauss–Newton) from a start with half the extinction and half 1 - albedo,
-# holding out two lights, check that the extinctions and albedos ended closer to the truth than
+# The main job, end to end, in about 10 minutes on 2 cores after the build (624 s measured):
+# synthesise a capture with known ground truth (one incisor, 3 cameras x 8 lights, 128x96), fit it
+# with ivory_solve's default optimiser (Gauss–Newton) from a start with half the extinction and
+# half 1 - albedo, holding out two lights, check that the extinctions and albedos ended closer to the truth than
 # they started (and say so), write report.html, and render the fit with ivory and, when Blender
 # is installed, with Cycles. Output in ${DEMO_DIR:-demo-out}.
 set -euo pipefail
@@ -15,11 +15,13 @@ iterations=${DEMO_ITERATIONS:-20}
 mkdir -p "$out"
 start_time=$(date +%s)
 
-# ---- 1. The capture. seed 3 is the demo's since it used Adam; it was not chosen by the fit.
+# ---- 1. The capture. seed 3 is the demo's since it used Adam; it was not chosen by the fit (the
+# fit's settings were chosen on it, 2026-12-17; seed 5 was the check they were not tuned to it).
 if [ ! -f "$out/capture/truth.json" ]; then
   echo "demo: synthesising the capture (24 photos, 128x96, 64 spp) ..."
   "$build_dir/data/ivory_synth" --out="$out/capture" --teeth=1 --cameras=3 --lights=8 \
-    --width=128 --height=96 --spp=64 --seed=${DEMO_SEED:-3} --start_offset=${DEMO_START_OFFSET:--0.5}
+    --width=128 --height=96 --spp=64 --seed="${DEMO_SEED:-3}" \
+    --start_offset="${DEMO_START_OFFSET:--0.5}"
 fi
 
 # ---- 2. The fit: enamel and dentin extinction and albedo and the surface absorption (the truth
