@@ -2,9 +2,9 @@
 # The main job, end to end, in about 10 minutes on 2 cores after the build (624 s measured):
 # synthesise a capture with known ground truth (one incisor, 3 cameras x 8 lights, 128x96), fit it
 # with ivory_solve's default optimiser (Gauss–Newton) from a start with half the extinction and
-# half 1 - albedo, holding out two lights, check that the extinctions and albedos ended closer to the truth than
-# they started (and say so), write report.html, and render the fit with ivory and, when Blender
-# is installed, with Cycles. Output in ${DEMO_DIR:-demo-out}.
+# half 1 - albedo, holding out two lights, check that the extinctions and albedos ended closer to
+# the truth than they started (and say so), write report.html, and render the fit with ivory and,
+# when Blender is installed, with Cycles. Output in ${DEMO_DIR:-demo-out}.
 set -euo pipefail
 cd "$(dirname "$0")/.."
 scripts/install-deps.sh
