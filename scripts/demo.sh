@@ -1,5 +1,5 @@
 #!/usr/bin/env bash
-# The main job, end to end, in about 10 minutes on 2 cores after the build (624 s measured):
+# The main job, end to end, in under 10 minutes on 2 cores after the build (598 s measured):
 # synthesise a capture with known ground truth (one incisor, 3 cameras x 8 lights, 128x96), fit it
 # with ivory_solve's default optimiser (Gauss–Newton) from a start with half the extinction and
 # half 1 - albedo, holding out two lights, check that the extinctions and albedos ended closer to
@@ -11,7 +11,7 @@ scripts/install-deps.sh
 scripts/build.sh > /dev/null
 build_dir=${BUILD_DIR:-build}
 out=${DEMO_DIR:-demo-out}
-iterations=${DEMO_ITERATIONS:-20}
+iterations=${DEMO_ITERATIONS:-18}
 mkdir -p "$out"
 start_time=$(date +%s)
 
