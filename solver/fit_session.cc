@@ -571,9 +571,6 @@ bool FitSession::RunGaussNewtonStage(int stage, bool* interrupted, std::string* 
   // the batches' spread gives the standard error of the change.
   // Variance-free variant (SceneEvaluator::VarianceFreeBatchLoss); the current point's batches
   // are rendered once per point and seed.
-  const auto cross_batches = [&](bool* finite) {
-    return evaluator_->VarianceFreeBatchLoss(training_, finite);
-  };
   std::vector<double> cross_at;  // the point and seed cross_current belongs to
   uint64_t cross_seed = 0;
   std::array<double, kLossBatches> cross_current{};
@@ -583,13 +580,14 @@ bool FitSession::RunGaussNewtonStage(int stage, bool* interrupted, std::string* 
       const std::vector<double> evaluated = evaluator_->Unconstrained();
       if (evaluated != cross_at || evaluator_->options().render.seed != cross_seed) {
         cross_current_finite = true;
-        cross_current = cross_batches(&cross_current_finite);
+        cross_current = evaluator_->VarianceFreeBatchLoss(training_, &cross_current_finite);
         cross_at = evaluated;
         cross_seed = evaluator_->options().render.seed;
       }
       evaluator_->SetUnconstrained(problem_->u().data());
       bool finite = cross_current_finite;
-      const std::array<double, kLossBatches> candidate = cross_batches(&finite);
+      const std::array<double, kLossBatches> candidate =
+          evaluator_->VarianceFreeBatchLoss(training_, &finite);
       evaluator_->SetUnconstrained(evaluated.data());  // the logged row is the evaluated point
       std::array<double, kLossBatches> d{};
       double sum = 0;
