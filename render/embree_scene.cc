@@ -19,6 +19,7 @@ void EmbreeErrorHandler(void*, RTCError code, const char* message) {
 
 struct PointQueryState {
   const std::vector<Eigen::Vector3d>* positions;
+  bool nondegenerate = false;
   const TriangleMesh* mesh;
   unsigned geometry;
   Eigen::Vector3d p;
@@ -31,7 +32,20 @@ bool DentinPointQueryCallback(RTCPointQueryFunctionArguments* args) {
   if (args->geomID != state->geometry) return false;
   const Eigen::Vector3i& tri = state->mesh->triangles[args->primID];
   const auto& pos = *state->positions;
-  const ClosestPointResult r = ClosestPointOnTriangle(state->p, pos[tri[0]], pos[tri[1]], pos[tri[2]]);
+  // Most triangles a query visits are farther than the nearest so far (the leaves' boxes stand
+  // off the curved surface): reject those by the squared distance, which is the full
+  // function's bit for bit, before forming the closest point, its direction and barycentrics.
+  // The margin keeps every triangle the full test below could accept (sqrt is monotone and
+  // correctly rounded), so the result is exactly that of testing every triangle fully.
+  if (state->nondegenerate) {
+    const double radius = args->query->radius;
+    if (SquaredDistanceToTriangle(state->p, pos[tri[0]], pos[tri[1]], pos[tri[2]]) >=
+        radius * radius * (1 + 1e-12)) {
+      return false;
+    }
+  }
+  const ClosestPointResult r =
+      ClosestPointOnTriangle(state->p, pos[tri[0]], pos[tri[1]], pos[tri[2]]);
   if (r.distance >= args->query->radius) return false;
   // Round up so that float rounding never culls a triangle nearer by less than an ulp.
   args->query->radius = std::nextafter(static_cast<float>(r.distance), 1e30f);
@@ -96,18 +110,27 @@ void EmbreeScene::BuildDentinQueryScene(int tooth) {
   q.scene = rtcNewScene(device_);
   q.geometry = rtcNewGeometry(device_, RTC_GEOMETRY_TYPE_TRIANGLE);
   rtcSetSharedGeometryBuffer(q.geometry, RTC_BUFFER_TYPE_VERTEX, 0, RTC_FORMAT_FLOAT3,
-                             g.float_positions.data(), 0, 3 * sizeof(float),
-                             g.positions.size());
-  unsigned* indices = static_cast<unsigned*>(rtcSetNewGeometryBuffer(
-      q.geometry, RTC_BUFFER_TYPE_INDEX, 0, RTC_FORMAT_UINT3, 3 * sizeof(unsigned),
-      g.mesh->triangles.size()));
+                             g.float_positions.data(), 0, 3 * sizeof(float), g.positions.size());
+  unsigned* indices = static_cast<unsigned*>(
+      rtcSetNewGeometryBuffer(q.geometry, RTC_BUFFER_TYPE_INDEX, 0, RTC_FORMAT_UINT3,
+                              3 * sizeof(unsigned), g.mesh->triangles.size()));
   for (size_t t = 0; t < g.mesh->triangles.size(); ++t) {
     for (int k = 0; k < 3; ++k) indices[3 * t + k] = static_cast<unsigned>(g.mesh->triangles[t][k]);
   }
+  q.nondegenerate = NoDegenerateTriangle(g);
   rtcSetGeometryBuildQuality(q.geometry, RTC_BUILD_QUALITY_REFIT);
   rtcCommitGeometry(q.geometry);
   rtcAttachGeometryByID(q.scene, q.geometry, static_cast<unsigned>(tooth_dentin_geometry_[tooth]));
   rtcCommitScene(q.scene);
+}
+
+bool EmbreeScene::NoDegenerateTriangle(const Geometry& g) {
+  for (const Eigen::Vector3i& t : g.mesh->triangles) {
+    if (IsDegenerateTriangle(g.positions[t[0]], g.positions[t[1]], g.positions[t[2]])) {
+      return false;
+    }
+  }
+  return true;
 }
 
 EmbreeScene::~EmbreeScene() {
@@ -128,15 +151,15 @@ int EmbreeScene::AddMesh(const TriangleMesh& mesh, GeometryInfo info) {
   // Embree may read 16 bytes at the last vertex: one float of padding.
   g.float_positions.resize(3 * mesh.positions.size() + 1, 0.f);
   for (size_t v = 0; v < mesh.positions.size(); ++v) {
-    for (int k = 0; k < 3; ++k) g.float_positions[3 * v + k] = static_cast<float>(mesh.positions[v][k]);
+    for (int k = 0; k < 3; ++k)
+      g.float_positions[3 * v + k] = static_cast<float>(mesh.positions[v][k]);
   }
   g.handle = rtcNewGeometry(device_, RTC_GEOMETRY_TYPE_TRIANGLE);
   rtcSetSharedGeometryBuffer(g.handle, RTC_BUFFER_TYPE_VERTEX, 0, RTC_FORMAT_FLOAT3,
-                             g.float_positions.data(), 0, 3 * sizeof(float),
-                             mesh.positions.size());
-  unsigned* indices = static_cast<unsigned*>(rtcSetNewGeometryBuffer(
-      g.handle, RTC_BUFFER_TYPE_INDEX, 0, RTC_FORMAT_UINT3, 3 * sizeof(unsigned),
-      mesh.triangles.size()));
+                             g.float_positions.data(), 0, 3 * sizeof(float), mesh.positions.size());
+  unsigned* indices = static_cast<unsigned*>(
+      rtcSetNewGeometryBuffer(g.handle, RTC_BUFFER_TYPE_INDEX, 0, RTC_FORMAT_UINT3,
+                              3 * sizeof(unsigned), mesh.triangles.size()));
   for (size_t t = 0; t < mesh.triangles.size(); ++t) {
     for (int k = 0; k < 3; ++k) indices[3 * t + k] = static_cast<unsigned>(mesh.triangles[t][k]);
   }
@@ -161,21 +184,23 @@ void EmbreeScene::SetDentinWeights(int tooth, const Eigen::Vector3d& weights) {
   if (shape.num_modes() == 0) return;
   shape.Deform(weights, &g.positions);
   for (size_t v = 0; v < g.positions.size(); ++v) {
-    for (int k = 0; k < 3; ++k) g.float_positions[3 * v + k] = static_cast<float>(g.positions[v][k]);
+    for (int k = 0; k < 3; ++k)
+      g.float_positions[3 * v + k] = static_cast<float>(g.positions[v][k]);
   }
   rtcUpdateGeometryBuffer(g.handle, RTC_BUFFER_TYPE_VERTEX, 0);
   rtcCommitGeometry(g.handle);
   if (scene_ != nullptr) rtcCommitScene(scene_);
   if (tooth < static_cast<int>(dentin_queries_.size()) && dentin_queries_[tooth].scene) {
-    const DentinQueryScene& q = dentin_queries_[tooth];
+    DentinQueryScene& q = dentin_queries_[tooth];
+    q.nondegenerate = NoDegenerateTriangle(g);
     rtcUpdateGeometryBuffer(q.geometry, RTC_BUFFER_TYPE_VERTEX, 0);
     rtcCommitGeometry(q.geometry);
     rtcCommitScene(q.scene);
   }
 }
 
-bool EmbreeScene::Intersect(const Eigen::Vector3d& origin, const Eigen::Vector3d& dir,
-                            double t_min, double t_max, SurfaceHit* hit) const {
+bool EmbreeScene::Intersect(const Eigen::Vector3d& origin, const Eigen::Vector3d& dir, double t_min,
+                            double t_max, SurfaceHit* hit) const {
   RTCIntersectContext context;
   rtcInitIntersectContext(&context);
   RTCRayHit rh;
@@ -186,9 +211,8 @@ bool EmbreeScene::Intersect(const Eigen::Vector3d& origin, const Eigen::Vector3d
   rh.ray.dir_y = static_cast<float>(dir.y());
   rh.ray.dir_z = static_cast<float>(dir.z());
   rh.ray.tnear = static_cast<float>(t_min);
-  rh.ray.tfar = t_max >= std::numeric_limits<float>::max()
-                    ? std::numeric_limits<float>::infinity()
-                    : static_cast<float>(t_max);
+  rh.ray.tfar = t_max >= std::numeric_limits<float>::max() ? std::numeric_limits<float>::infinity()
+                                                           : static_cast<float>(t_max);
   rh.ray.time = 0.f;
   rh.ray.mask = 0xFFFFFFFFu;
   rh.ray.id = 0;
@@ -261,6 +285,7 @@ bool EmbreeScene::ClosestDentinPoint(int tooth, const Eigen::Vector3d& p, double
   const int geometry = tooth_dentin_geometry_[tooth];
   PointQueryState state;
   state.positions = &geometries_[geometry].positions;
+  state.nondegenerate = dentin_queries_[tooth].nondegenerate;
   state.mesh = geometries_[geometry].mesh;
   state.geometry = static_cast<unsigned>(geometry);
   state.p = p;

@@ -7,10 +7,9 @@
 
 #include <embree3/rtcore.h>
 
+#include <Eigen/Core>
 #include <string>
 #include <vector>
-
-#include <Eigen/Core>
 
 #include "data/scene.h"
 #include "model/dentin_blend_shape.h"
@@ -25,11 +24,11 @@ struct GeometryInfo {
 };
 
 struct SurfaceHit {
-  double t = 0;               // distance along the (unit) ray direction
-  Eigen::Vector3d position;   // origin + t * direction
-  Eigen::Vector3d normal;     // unit geometric normal, outward for closed meshes
+  double t = 0;              // distance along the (unit) ray direction
+  Eigen::Vector3d position;  // origin + t * direction
+  Eigen::Vector3d normal;    // unit geometric normal, outward for closed meshes
   Eigen::Vector2d uv = Eigen::Vector2d::Zero();
-  double b[3] = {0, 0, 0};    // barycentrics of the triangle's vertices
+  double b[3] = {0, 0, 0};  // barycentrics of the triangle's vertices
   int geometry = -1;
   int triangle = -1;
 };
@@ -104,7 +103,12 @@ class EmbreeScene {
   struct DentinQueryScene {
     RTCScene scene = nullptr;
     RTCGeometry geometry = nullptr;
+    // No triangle of the current dentin is degenerate: the query's callback may then reject a
+    // triangle by its squared distance alone (SquaredDistanceToTriangle). Kept with the
+    // positions by SetDentinWeights.
+    bool nondegenerate = false;
   };
+  static bool NoDegenerateTriangle(const Geometry& g);
   void BuildDentinQueryScene(int tooth);
 
   RTCDevice device_ = nullptr;

@@ -122,41 +122,29 @@ void HitDistanceVertexGradient(const Eigen::Vector3d& direction, const Eigen::Ve
   dt_dv[2] = hit.b2 * g;
 }
 
-ClosestPointResult ClosestPointOnTriangle(const Eigen::Vector3d& p, const Eigen::Vector3d& v0,
-                                          const Eigen::Vector3d& v1, const Eigen::Vector3d& v2) {
-  const Eigen::Vector3d& a = v0;
-  const Eigen::Vector3d& b = v1;
-  const Eigen::Vector3d& c = v2;
-  const Eigen::Vector3d ab = b - a;
-  const Eigen::Vector3d ac = c - a;
-  // Ericson's region tests divide by edge lengths and by the area; a degenerate triangle would
-  // give 0/0, so it takes the edge-wise path.
-  if (ab.cross(ac).squaredNorm() <=
-      kRelativeEpsilon * kRelativeEpsilon * ab.squaredNorm() * ac.squaredNorm()) {
-    const Eigen::Vector3d v[3] = {v0, v1, v2};
-    return ClosestPointOnDegenerateTriangle(p, v);
-  }
+namespace {
 
-  ClosestPointResult r;
-  // `diff` = p - x*, formed relative to the feature (vertex, edge origin, plane) so that it keeps
-  // full relative precision when p is close to the triangle.
-  auto finish = [&](double w0, double w1, double w2, ClosestPointResult::Feature f,
-                    const Eigen::Vector3d& diff) {
-    r.b0 = w0;
-    r.b1 = w1;
-    r.b2 = w2;
-    r.feature = f;
-    r.point = p - diff;
-    SetDistance(diff, &r);
-    return r;
-  };
+// Ericson's Voronoi-region tests of a triangle that is not degenerate: the feature p lies in
+// front of, p - x* formed relative to that feature (so that it keeps full relative precision
+// when p is close to the triangle), and what the barycentrics follow from. Shared by
+// ClosestPointOnTriangle and SquaredDistanceToTriangle so that the two agree bit for bit.
+struct TriangleRegion {
+  ClosestPointResult::Feature feature;
+  Eigen::Vector3d diff;           // p - x*
+  double s = 0;                   // edge parameter of an edge feature
+  double va = 0, vb = 0, vc = 0;  // unnormalised barycentrics of the face feature
+};
 
+inline TriangleRegion LocateInTriangle(const Eigen::Vector3d& p, const Eigen::Vector3d& a,
+                                       const Eigen::Vector3d& b, const Eigen::Vector3d& c,
+                                       const Eigen::Vector3d& ab, const Eigen::Vector3d& ac) {
+  TriangleRegion r;
   const Eigen::Vector3d ap = p - a;
   const double d1 = ab.dot(ap);
   const double d2 = ac.dot(ap);
   if (d1 <= 0 && d2 <= 0) {
-    finish(1, 0, 0, ClosestPointResult::kVertex0, ap);
-    r.point = v0;  // exact
+    r.feature = ClosestPointResult::kVertex0;
+    r.diff = ap;
     return r;
   }
 
@@ -164,44 +152,124 @@ ClosestPointResult ClosestPointOnTriangle(const Eigen::Vector3d& p, const Eigen:
   const double d3 = ab.dot(bp);
   const double d4 = ac.dot(bp);
   if (d3 >= 0 && d4 <= d3) {
-    finish(0, 1, 0, ClosestPointResult::kVertex1, bp);
-    r.point = v1;
+    r.feature = ClosestPointResult::kVertex1;
+    r.diff = bp;
     return r;
   }
 
   const double vc = d1 * d4 - d3 * d2;
   if (vc <= 0 && d1 >= 0 && d3 <= 0) {
-    const double v = d1 / (d1 - d3);
-    return finish(1 - v, v, 0, ClosestPointResult::kEdge01, ap - v * ab);
+    r.feature = ClosestPointResult::kEdge01;
+    r.s = d1 / (d1 - d3);
+    r.diff = ap - r.s * ab;
+    return r;
   }
 
   const Eigen::Vector3d cp = p - c;
   const double d5 = ab.dot(cp);
   const double d6 = ac.dot(cp);
   if (d6 >= 0 && d5 <= d6) {
-    finish(0, 0, 1, ClosestPointResult::kVertex2, cp);
-    r.point = v2;
+    r.feature = ClosestPointResult::kVertex2;
+    r.diff = cp;
     return r;
   }
 
   const double vb = d5 * d2 - d1 * d6;
   if (vb <= 0 && d2 >= 0 && d6 <= 0) {
-    const double w = d2 / (d2 - d6);
-    return finish(1 - w, 0, w, ClosestPointResult::kEdge20, ap - w * ac);
+    r.feature = ClosestPointResult::kEdge20;
+    r.s = d2 / (d2 - d6);
+    r.diff = ap - r.s * ac;
+    return r;
   }
 
   const double va = d3 * d6 - d5 * d4;
   if (va <= 0 && (d4 - d3) >= 0 && (d5 - d6) >= 0) {
-    const double w = (d4 - d3) / ((d4 - d3) + (d5 - d6));
-    return finish(0, 1 - w, w, ClosestPointResult::kEdge12, bp - w * (c - b));
+    r.feature = ClosestPointResult::kEdge12;
+    r.s = (d4 - d3) / ((d4 - d3) + (d5 - d6));
+    r.diff = bp - r.s * (c - b);
+    return r;
   }
 
-  // Face: b0 from va rather than 1 - v - w, so that no barycentric rounds below zero; p - x* is
-  // the normal component of ap, exactly parallel to n up to rounding of one product.
-  const double denom = 1.0 / (va + vb + vc);
+  // Face: p - x* is the normal component of ap, exactly parallel to n up to rounding of one
+  // product.
   const Eigen::Vector3d n = ab.cross(ac);
-  return finish(va * denom, vb * denom, vc * denom, ClosestPointResult::kFace,
-                (n.dot(ap) / n.squaredNorm()) * n);
+  r.feature = ClosestPointResult::kFace;
+  r.diff = (n.dot(ap) / n.squaredNorm()) * n;
+  r.va = va;
+  r.vb = vb;
+  r.vc = vc;
+  return r;
+}
+
+// Ericson's region tests divide by edge lengths and by the area; a degenerate triangle would
+// give 0/0, so it takes the edge-wise path.
+inline bool IsDegenerate(const Eigen::Vector3d& ab, const Eigen::Vector3d& ac) {
+  return ab.cross(ac).squaredNorm() <=
+         kRelativeEpsilon * kRelativeEpsilon * ab.squaredNorm() * ac.squaredNorm();
+}
+
+}  // namespace
+
+ClosestPointResult ClosestPointOnTriangle(const Eigen::Vector3d& p, const Eigen::Vector3d& v0,
+                                          const Eigen::Vector3d& v1, const Eigen::Vector3d& v2) {
+  const Eigen::Vector3d ab = v1 - v0;
+  const Eigen::Vector3d ac = v2 - v0;
+  if (IsDegenerate(ab, ac)) {
+    const Eigen::Vector3d v[3] = {v0, v1, v2};
+    return ClosestPointOnDegenerateTriangle(p, v);
+  }
+
+  const TriangleRegion region = LocateInTriangle(p, v0, v1, v2, ab, ac);
+  ClosestPointResult r;
+  r.feature = region.feature;
+  r.point = p - region.diff;
+  SetDistance(region.diff, &r);
+  const double s = region.s;
+  switch (region.feature) {
+    case ClosestPointResult::kVertex0:
+      r.b0 = 1;
+      r.point = v0;  // exact
+      break;
+    case ClosestPointResult::kVertex1:
+      r.b1 = 1;
+      r.point = v1;
+      break;
+    case ClosestPointResult::kVertex2:
+      r.b2 = 1;
+      r.point = v2;
+      break;
+    case ClosestPointResult::kEdge01:
+      r.b0 = 1 - s;
+      r.b1 = s;
+      break;
+    case ClosestPointResult::kEdge20:
+      r.b0 = 1 - s;
+      r.b2 = s;
+      break;
+    case ClosestPointResult::kEdge12:
+      r.b1 = 1 - s;
+      r.b2 = s;
+      break;
+    case ClosestPointResult::kFace: {
+      // b0 from va rather than 1 - v - w, so that no barycentric rounds below zero.
+      const double denom = 1.0 / (region.va + region.vb + region.vc);
+      r.b0 = region.va * denom;
+      r.b1 = region.vb * denom;
+      r.b2 = region.vc * denom;
+      break;
+    }
+  }
+  return r;
+}
+
+bool IsDegenerateTriangle(const Eigen::Vector3d& v0, const Eigen::Vector3d& v1,
+                          const Eigen::Vector3d& v2) {
+  return IsDegenerate(v1 - v0, v2 - v0);
+}
+
+double SquaredDistanceToTriangle(const Eigen::Vector3d& p, const Eigen::Vector3d& v0,
+                                 const Eigen::Vector3d& v1, const Eigen::Vector3d& v2) {
+  return LocateInTriangle(p, v0, v1, v2, v1 - v0, v2 - v0).diff.squaredNorm();
 }
 
 Eigen::Vector3d ClosestPointDistancePointGradient(const Eigen::Vector3d& p,

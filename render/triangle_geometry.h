@@ -62,6 +62,17 @@ struct ClosestPointResult {
 ClosestPointResult ClosestPointOnTriangle(const Eigen::Vector3d& p, const Eigen::Vector3d& v0,
                                           const Eigen::Vector3d& v1, const Eigen::Vector3d& v2);
 
+// Whether ClosestPointOnTriangle treats the triangle as degenerate (takes its edge-wise path).
+bool IsDegenerateTriangle(const Eigen::Vector3d& v0, const Eigen::Vector3d& v1,
+                          const Eigen::Vector3d& v2);
+
+// |p - x*|² for a triangle that is not degenerate (IsDegenerateTriangle false), by exactly the
+// arithmetic of ClosestPointOnTriangle, so that its square root equals that function's distance
+// bit for bit; without the closest point, barycentrics and direction. For rejecting triangles
+// of a nearest-triangle search cheaply. Unspecified for a degenerate triangle.
+double SquaredDistanceToTriangle(const Eigen::Vector3d& p, const Eigen::Vector3d& v0,
+                                 const Eigen::Vector3d& v1, const Eigen::Vector3d& v2);
+
 // ∂|p - x*|/∂v_i = -b_i (p - x*)/|p - x*| with p fixed (envelope theorem: x* slides within its
 // feature, perpendicular to p - x*, so only the b_i-weighted motion of the feature counts; one
 // formula for face, edge and vertex cases, ARCHITECTURE.md §5). `r` must be the result for p

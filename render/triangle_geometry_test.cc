@@ -411,6 +411,38 @@ TEST(ClosestPointOnTriangleTest, MatchesReferenceAndSampling) {
   }
 }
 
+// The squared distance of the cheap rejection test is the full function's, bit for bit, for
+// random triangles (slivers included) and points anywhere, in the plane and on region borders.
+TEST(SquaredDistanceToTriangleTest, SquareOfTheClosestPointDistanceExactly) {
+  Rng rng(9);
+  int tested = 0;
+  for (int trial = 0; trial < 2000; ++trial) {
+    Vector3d v[3];
+    for (int i = 0; i < 3; ++i) v[i] = rng.InCube(1);
+    if (IsDegenerateTriangle(v[0], v[1], v[2])) continue;
+    Vector3d p = rng.InCube(2);
+    if (trial % 4 == 0) {  // exactly in the plane
+      const Vector3d n = TriangleNormal(v[0], v[1], v[2]);
+      p -= n * n.dot(p - v[0]) / n.squaredNorm();
+    } else if (trial % 4 == 1) {  // on a vertex's or an edge's region border
+      p = v[trial % 3] + rng.Uniform(0, 1) * (v[(trial + 1) % 3] - v[trial % 3]);
+    }
+    const double sq = SquaredDistanceToTriangle(p, v[0], v[1], v[2]);
+    EXPECT_EQ(std::sqrt(sq), ClosestPointOnTriangle(p, v[0], v[1], v[2]).distance) << trial;
+    ++tested;
+  }
+  EXPECT_GT(tested, 1900);
+}
+
+TEST(SquaredDistanceToTriangleTest, DegeneracyAsTheClosestPointSeesIt) {
+  const Vector3d a(0, 0, 0), b(2, 0, 0), c(-1, 0, 0);
+  EXPECT_TRUE(IsDegenerateTriangle(a, b, c));                      // collinear
+  EXPECT_TRUE(IsDegenerateTriangle(a, a, b));                      // two vertices coincide
+  EXPECT_TRUE(IsDegenerateTriangle(a, b, Vector3d(1, 1e-13, 0)));  // sine 1e-13 < 1e-12
+  EXPECT_FALSE(IsDegenerateTriangle(a, b, Vector3d(1, 1e-9, 0)));
+  EXPECT_FALSE(IsDegenerateTriangle(a, b, Vector3d(0, 1, 0)));
+}
+
 TEST(ClosestPointOnTriangleTest, DegenerateTriangles) {
   // Collinear: the closest point of the segment [(-1,0,0), (2,0,0)].
   const Vector3d a(0, 0, 0), b(2, 0, 0), c(-1, 0, 0);

@@ -1,0 +1,82 @@
+// The sigmoid blend's closest-point query (EmbreeScene::ClosestDentinPoint) against brute force
+// over every dentin triangle: the callback's cheap rejection by squared distance must never drop
+// the nearest triangle, at the rest shape and after the blend shape moves the dentin.
+#include <gtest/gtest.h>
+
+#include <limits>
+#include <random>
+
+#include "render/embree_scene.h"
+#include "render/triangle_geometry.h"
+#include "tests/test_scenes.h"
+
+namespace ivory {
+namespace {
+
+using testing::MakeMedium;
+using testing::MakeSphereTooth;
+using testing::StretchModes;
+
+struct BruteForce {
+  double distance = std::numeric_limits<double>::infinity();
+  int triangle = -1;
+};
+
+BruteForce NearestTriangle(const TriangleMesh& mesh, const std::vector<Eigen::Vector3d>& pos,
+                           const Eigen::Vector3d& p) {
+  BruteForce best;
+  for (size_t t = 0; t < mesh.triangles.size(); ++t) {
+    const Eigen::Vector3i& f = mesh.triangles[t];
+    const double d = ClosestPointOnTriangle(p, pos[f[0]], pos[f[1]], pos[f[2]]).distance;
+    if (d < best.distance) best = {d, static_cast<int>(t)};
+  }
+  return best;
+}
+
+// Points within and beyond the query radius of the dentin sphere (r 2, enamel r 4), at the rest
+// shape and at two blend-shape weights; the query's distance must be the brute-force minimum.
+// Embree culls nodes in float, so a triangle nearer by less than ~1e-7 mm may be passed over
+// (the distance then differs by that much); any rejection of a truly nearer triangle by the
+// squared-distance test would show as a difference of the triangles' spacing (~0.1 mm).
+TEST(DentinClosestPointTest, MatchesBruteForceAtAnyWeights) {
+  Scene scene;
+  scene.teeth.push_back(MakeSphereTooth(4, 2, MakeMedium(Rgb::Ones(), Rgb::Ones()),
+                                        MakeMedium(Rgb::Ones(), Rgb::Ones()), 4));
+  scene.teeth[0].dentin_modes = StretchModes(scene.teeth[0].dentin_mesh, 0.3);
+  EmbreeScene embree(scene);
+  const TriangleMesh& mesh = scene.teeth[0].dentin_mesh;
+  const DentinBlendShape& shape = embree.blend_shape(0);
+  std::mt19937_64 rng(17);
+  std::uniform_real_distribution<double> u(-4.0, 4.0);
+  const double radius = 2.0;
+  int found = 0, compared = 0;
+  for (const Eigen::Vector3d& weights :
+       {Eigen::Vector3d(0, 0, 0), Eigen::Vector3d(0.8, -0.5, 0.3), Eigen::Vector3d(-1, 1, 1)}) {
+    embree.SetDentinWeights(0, weights);
+    std::vector<Eigen::Vector3d> pos = mesh.positions;
+    shape.Deform(weights, &pos);
+    for (int i = 0; i < 400; ++i) {
+      const Eigen::Vector3d p(u(rng), u(rng), u(rng));
+      const BruteForce expected = NearestTriangle(mesh, pos, p);
+      DentinClosestPoint c;
+      const bool hit = embree.ClosestDentinPoint(0, p, radius, &c);
+      ++compared;
+      if (expected.distance < radius - 1e-6) {
+        ASSERT_TRUE(hit) << "point " << p.transpose() << " weights " << weights.transpose();
+        ++found;
+        EXPECT_NEAR(c.distance, expected.distance, 1e-6) << "point " << p.transpose();
+        // The reported closest point is on the reported triangle, at the reported distance.
+        const Eigen::Vector3i& f = mesh.triangles[c.triangle];
+        const ClosestPointResult r = ClosestPointOnTriangle(p, pos[f[0]], pos[f[1]], pos[f[2]]);
+        EXPECT_EQ(r.distance, c.distance);
+        EXPECT_EQ((r.point - c.point).norm(), 0.0);
+      } else if (expected.distance > radius + 1e-6) {
+        EXPECT_FALSE(hit) << "point " << p.transpose();
+      }
+    }
+  }
+  EXPECT_GT(found, compared / 4);  // the points do probe the query, not only its cut-off
+}
+
+}  // namespace
+}  // namespace ivory
