@@ -151,8 +151,9 @@ int EmbreeScene::AddMesh(const TriangleMesh& mesh, GeometryInfo info) {
   // Embree may read 16 bytes at the last vertex: one float of padding.
   g.float_positions.resize(3 * mesh.positions.size() + 1, 0.f);
   for (size_t v = 0; v < mesh.positions.size(); ++v) {
-    for (int k = 0; k < 3; ++k)
+    for (int k = 0; k < 3; ++k) {
       g.float_positions[3 * v + k] = static_cast<float>(mesh.positions[v][k]);
+    }
   }
   g.handle = rtcNewGeometry(device_, RTC_GEOMETRY_TYPE_TRIANGLE);
   rtcSetSharedGeometryBuffer(g.handle, RTC_BUFFER_TYPE_VERTEX, 0, RTC_FORMAT_FLOAT3,
@@ -184,8 +185,9 @@ void EmbreeScene::SetDentinWeights(int tooth, const Eigen::Vector3d& weights) {
   if (shape.num_modes() == 0) return;
   shape.Deform(weights, &g.positions);
   for (size_t v = 0; v < g.positions.size(); ++v) {
-    for (int k = 0; k < 3; ++k)
+    for (int k = 0; k < 3; ++k) {
       g.float_positions[3 * v + k] = static_cast<float>(g.positions[v][k]);
+    }
   }
   rtcUpdateGeometryBuffer(g.handle, RTC_BUFFER_TYPE_VERTEX, 0);
   rtcCommitGeometry(g.handle);
