@@ -28,6 +28,10 @@ DEFINE_int32(roulette_depth, 5,
              "Russian roulette from this many scattering vertices on (survival probability: the "
              "path weight's largest channel, at most 1). Larger: fewer early terminations, more "
              "time per path.");
+DEFINE_bool(equiangular, true,
+            "Every medium segment connects to the light once: from the vertex its flight scatters "
+            "at, or, when the flight passes, from a point drawn towards the light (equiangular), "
+            "combined by MIS; false: from the scattering vertices only. Unbiased either way.");
 DEFINE_bool(stratify, true,
             "Stratify the first random numbers of each path over the pixel's samples (a padded "
             "scrambled Sobol net); false: independent numbers. Unbiased either way.");
@@ -117,6 +121,7 @@ int Main() {
   options.max_depth = FLAGS_max_depth;
   options.roulette_depth = FLAGS_roulette_depth;
   options.stratified = FLAGS_stratify;
+  options.equiangular_light = FLAGS_equiangular;
   options.beauty = FLAGS_beauty;
   options.beauty_roughness = FLAGS_roughness;
   for (size_t i = 0; i < pairs.size(); ++i) {

@@ -19,6 +19,7 @@
 #include "model/frame.h"
 #include "model/fresnel.h"
 #include "model/henyey_greenstein.h"
+#include "render/equiangular_sampling.h"
 #include "render/pinhole_camera.h"
 
 namespace ivory {
@@ -501,8 +502,13 @@ Rgb VolumePathTracer::TracePath(const Eigen::Vector3d& camera_origin,
                                 const RenderOptions& options, PathSampler* sampler, uint64_t* rays,
                                 GradientSink* sink, const ParameterLayout* layout,
                                 AlbedoPowerTally* tally) const {
-  return TraceFrom(camera_origin, camera_direction, PathStart(), light, options, sampler, rays,
-                   sink, layout, tally);
+  PathStart start;
+  // The light connections' equiangular MIS in the image, beauty and albedo-power passes (the
+  // gradient pass keeps one connection per scattering vertex, which its scores and its dentin
+  // interface term's common random numbers are written for).
+  start.equiangular = options.equiangular_light && !options.fixed_proposal && !sink;
+  return TraceFrom(camera_origin, camera_direction, start, light, options, sampler, rays, sink,
+                   layout, tally);
 }
 
 Rgb VolumePathTracer::TraceFrom(const Eigen::Vector3d& start_origin,
@@ -582,6 +588,30 @@ Rgb VolumePathTracer::TraceFrom(const Eigen::Vector3d& start_origin,
         t = -std::log1p(-sampler->Next()) / sigma_sample;
       }
       carried_flight = -1;
+
+      // ---- Light connection of the segment: the flight's vertex, or an equiangular point.
+      // Every medium segment connects to the light once: from the vertex its flight scatters
+      // at, or, when the flight passes [0, t_surface], from a point drawn ∝ 1/|x − light|²
+      // (EquiangularSegment). The flight's outcome selects the technique, so the balance
+      // heuristic's mixture per channel is σc e^{−σc t} + e^{−σc t_surface} p_eq(t), inside the
+      // hero MIS above: a connection is f over (1/3) Σc P_c,prefix (that mixture).
+      const Rgb weight_in = weight, ratio_in = pdf_ratio;
+      EquiangularSegment segment;  // empty (invalid) unless the pass connects by MIS
+      if (start.equiangular && found) {
+        segment = EquiangularSegment(origin, dir, light.position, t_surface);
+      }
+      const bool light_mis = segment.Valid();
+      const Rgb p_pass_channels = (-sigma * t_surface).exp();
+      // Drawn whether the flight passes or not: the numbers after it stay aligned with those of
+      // a render at nearby parameters (finite differences with common numbers).
+      const double u_equiangular = light_mis ? sampler->Next() : 0;
+      // f of the segment up to t_at (σs e^{−σt}) over the mixture, times the prefix's weight.
+      auto segment_mis = [&](double t_at, const Rgb& albedo) -> Rgb {
+        const Rgb tr_at = (-sigma * t_at).exp();
+        return weight_in * albedo * sigma * tr_at /
+               (ratio_in * (sigma * tr_at + p_pass_channels * segment.Pdf(t_at))).mean();
+      };
+
       if (t < t_surface) {
         const Rgb tr = (-sigma * t).exp();
         const double pdf = sigma_sample * std::exp(-sigma_sample * t);
@@ -608,7 +638,8 @@ Rgb VolumePathTracer::TraceFrom(const Eigen::Vector3d& start_origin,
         const Rgb fp = EvalTwoLobe(v.phase, mu_l);
         const Rgb tl = ShadowTransmittance(v.position, wl, r, state, rays, -1, -1, nee, layout,
                                            smooth_normals);
-        contribute(mis_weight() * fp * tl * light.intensity / (r * r));
+        const Rgb mis = light_mis ? segment_mis(t, v.albedo) : mis_weight();
+        contribute(mis * fp * tl * light.intensity / (r * r));
 
         if (++depth >= options.max_depth) break;
         // ---- Phase sampling: the hero channel's two-lobe HG (or isotropic).
@@ -631,7 +662,20 @@ Rgb VolumePathTracer::TraceFrom(const Eigen::Vector3d& start_origin,
         last_geometry = last_triangle = -1;
         continue;
       }
-      const Rgb tr = (-sigma * t_surface).exp();
+      if (light_mis) {
+        const double t_eq = segment.Sample(u_equiangular);
+        const ScatteringVertex v = MakeScatteringVertex(region, origin + t_eq * dir);
+        Eigen::Vector3d wl;
+        double r;
+        to_light(v.position, &wl, &r);
+        const Rgb tl = ShadowTransmittance(v.position, wl, r, state, rays, -1, -1, nullptr, nullptr,
+                                           smooth_normals);
+        const Rgb c = segment_mis(t_eq, v.albedo) * EvalTwoLobe(v.phase, dir.dot(wl)) * tl *
+                      light.intensity / (r * r);
+        radiance += c;
+        if (tally) tally->Add(volume_vertices + 1, c);  // the connection's own vertex
+      }
+      const Rgb tr = p_pass_channels;  // e^{−σ t_surface}
       const double p_pass = std::exp(-sigma_sample * t_surface);
       weight *= tr / p_pass;
       if (!fixed) pdf_ratio *= tr / p_pass;

@@ -12,53 +12,17 @@
 
 #include "data/scene_parameters.h"
 #include "render/volume_path_tracer.h"
+#include "tests/sample_statistics.h"
 #include "tests/test_scenes.h"
 
 namespace ivory {
 namespace {
 
+using testing::Agreement;
+using testing::Compare;
 using testing::LitSphereToothScene;
-
-struct Spread {
-  std::vector<double> mean, se;
-};
-
-// Per entry: mean and standard error over `renders` seeds of `sample(seed)`.
-template <class SampleFn>
-Spread Measure(int renders, uint64_t first_seed, SampleFn&& sample) {
-  std::vector<std::vector<double>> samples;
-  for (int k = 0; k < renders; ++k) samples.push_back(sample(first_seed + k));
-  Spread s;
-  const size_t n = samples[0].size();
-  s.mean.assign(n, 0.0);
-  s.se.assign(n, 0.0);
-  for (size_t i = 0; i < n; ++i) {
-    for (const auto& x : samples) s.mean[i] += x[i] / renders;
-    double ss = 0;
-    for (const auto& x : samples) ss += (x[i] - s.mean[i]) * (x[i] - s.mean[i]);
-    s.se[i] = std::sqrt(ss / (renders - 1) / renders);
-  }
-  return s;
-}
-
-struct Agreement {
-  int entries = 0;
-  double mean_z2 = 0, max_abs_z = 0;
-};
-
-Agreement Compare(const Spread& a, const Spread& b) {
-  Agreement r;
-  for (size_t i = 0; i < a.mean.size(); ++i) {
-    const double se = std::hypot(a.se[i], b.se[i]);
-    if (!(se > 0)) continue;
-    const double z = (a.mean[i] - b.mean[i]) / se;
-    r.mean_z2 += z * z;
-    r.max_abs_z = std::max(r.max_abs_z, std::abs(z));
-    ++r.entries;
-  }
-  if (r.entries > 0) r.mean_z2 /= r.entries;
-  return r;
-}
+using testing::Measure;
+using testing::Spread;
 
 RenderOptions Options(bool stratified) {
   RenderOptions o;
