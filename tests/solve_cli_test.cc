@@ -193,16 +193,27 @@ TEST_F(SolveCliTest, GaussNewtonResumeContinuesBitForBit) {
   const std::string args = Common() +
                            " --optimizer=gauss_newton --hessian_spp=2 --checkpoint_every=2 "
                            "--average_tail=0 --fit=enamel";
-  CommandResult r = RunCommand(kSolve + args + " --out=" + a + " --iterations=6");
-  ASSERT_EQ(r.status, 0) << r.output;
-  r = RunCommand(kSolve + args + " --out=" + b + " --iterations=3");
-  ASSERT_EQ(r.status, 0) << r.output;
+  // Matrix estimates a run logged: the resumed stage must add none that the straight run did not
+  // make (it restores H from the state; the minimizer's own re-estimates happen in both).
+  auto estimates = [](const std::string& log) {
+    int n = 0;
+    for (size_t p = log.find("Gauss-Newton matrix"); p != std::string::npos;
+         p = log.find("Gauss-Newton matrix", p + 1)) {
+      ++n;
+    }
+    return n;
+  };
+  const CommandResult straight = RunCommand(kSolve + args + " --out=" + a + " --iterations=6");
+  ASSERT_EQ(straight.status, 0) << straight.output;
+  const CommandResult first = RunCommand(kSolve + args + " --out=" + b + " --iterations=3");
+  ASSERT_EQ(first.status, 0) << first.output;
   EXPECT_NE(StateU(a), StateU(b));
-  r = RunCommand(kSolve + args + " --out=" + b + " --iterations=6 --resume");
-  ASSERT_EQ(r.status, 0) << r.output;
-  EXPECT_EQ(r.output.find("Gauss-Newton matrix"), std::string::npos)
+  const CommandResult resumed =
+      RunCommand(kSolve + args + " --out=" + b + " --iterations=6 --resume");
+  ASSERT_EQ(resumed.status, 0) << resumed.output;
+  EXPECT_EQ(estimates(first.output) + estimates(resumed.output), estimates(straight.output))
       << "the resumed stage re-estimated H:\n"
-      << r.output;
+      << resumed.output;
   EXPECT_EQ(StateU(a), StateU(b));
   std::ifstream in(b + "/solver_state.json");
   const nlohmann::json state = nlohmann::json::parse(in);
