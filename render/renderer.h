@@ -40,10 +40,10 @@ struct RenderOptions {
   // highlight and the Fresnel terms; false: the facets' geometric normals, as the other passes.
   bool beauty_smooth_normals = true;
   int roulette_depth = 5;  // Russian roulette from this many scattering vertices on
-  // Image, beauty and albedo-power passes: every medium segment connects to the light once, from
-  // the vertex its flight scatters at or, when the flight passes, from an equiangular point (MIS
-  // of the two; render/equiangular_sampling.h); false: from the scattering vertices only. The
-  // gradient pass always connects from the vertices.
+  // Every medium segment connects to the light once, from the vertex its flight scatters at or,
+  // when the flight passes, from an equiangular point (MIS of the two; render/
+  // equiangular_sampling.h), in every pass but the fixed-proposal one; false: from the
+  // scattering vertices only.
   bool equiangular_light = true;
   // The first numbers of each path stratified over the pixel's samples (PathSampler); false:
   // every number independent (the estimator is unbiased either way).

@@ -327,6 +327,7 @@ void VolumePathTracer::DepositDentinInterfaceTerm(
     }
     if (survives) {
       start.state = state_towards(next_dir);
+      start.equiangular = options.equiangular_light && !options.fixed_proposal;
       start.hero = hero;
       start.weight = w;
       start.pdf_ratio = ratio;
@@ -348,6 +349,7 @@ void VolumePathTracer::DepositDentinInterfaceTerm(
       direction_weight = ps.value / ps.pdf;
     }
     start.state = state_towards(next_dir);
+    start.equiangular = options.equiangular_light && !options.fixed_proposal;
     term += prefix * direction_weight / p_continue *
             TraceFrom(hit.position, next_dir, start, light, options, s, rays, nullptr, nullptr,
                       nullptr);
@@ -503,10 +505,7 @@ Rgb VolumePathTracer::TracePath(const Eigen::Vector3d& camera_origin,
                                 GradientSink* sink, const ParameterLayout* layout,
                                 AlbedoPowerTally* tally) const {
   PathStart start;
-  // The light connections' equiangular MIS in the image, beauty and albedo-power passes (the
-  // gradient pass keeps one connection per scattering vertex, which its scores and its dentin
-  // interface term's common random numbers are written for).
-  start.equiangular = options.equiangular_light && !options.fixed_proposal && !sink;
+  start.equiangular = options.equiangular_light && !options.fixed_proposal;
   return TraceFrom(camera_origin, camera_direction, start, light, options, sampler, rays, sink,
                    layout, tally);
 }
@@ -602,9 +601,10 @@ Rgb VolumePathTracer::TraceFrom(const Eigen::Vector3d& start_origin,
       }
       const bool light_mis = segment.Valid();
       const Rgb p_pass_channels = (-sigma * t_surface).exp();
-      // Drawn whether the flight passes or not: the numbers after it stay aligned with those of
-      // a render at nearby parameters (finite differences with common numbers).
-      const double u_equiangular = light_mis ? sampler->Next() : 0;
+      // Drawn on every segment, whether the flight passes or not: the numbers after it stay
+      // aligned with those of a render at nearby parameters (finite differences with common
+      // numbers) and with the dentin interface term's lockstep continuation.
+      const double u_equiangular = start.equiangular ? sampler->Next() : 0;
       // f of the segment up to t_at (σs e^{−σt}) over the mixture, times the prefix's weight.
       auto segment_mis = [&](double t_at, const Rgb& albedo) -> Rgb {
         const Rgb tr_at = (-sigma * t_at).exp();
@@ -668,12 +668,26 @@ Rgb VolumePathTracer::TraceFrom(const Eigen::Vector3d& start_origin,
         Eigen::Vector3d wl;
         double r;
         to_light(v.position, &wl, &r);
-        const Rgb tl = ShadowTransmittance(v.position, wl, r, state, rays, -1, -1, nullptr, nullptr,
+        // Its score beyond the path's: the segment to t_eq, the vertex, the phase towards the
+        // light and the shadow segments (as a vertex connection's; the MIS weights are
+        // sampling choices and carry no score).
+        if (nee) {
+          nee->Clear();
+          const Eigen::Vector3d dl_dc = BlendWeightGradient(v);
+          ScoreSegment(region, t_eq, *layout, nee);
+          ScoreScattering(v, dl_dc, *layout, nee);
+          ScorePhase(v, dl_dc, dir.dot(wl), *layout, nee);
+        }
+        const Rgb tl = ShadowTransmittance(v.position, wl, r, state, rays, -1, -1, nee, layout,
                                            smooth_normals);
         const Rgb c = segment_mis(t_eq, v.albedo) * EvalTwoLobe(v.phase, dir.dot(wl)) * tl *
                       light.intensity / (r * r);
         radiance += c;
         if (tally) tally->Add(volume_vertices + 1, c);  // the connection's own vertex
+        if (sink) {
+          sink->Deposit(c, path_score);
+          sink->Deposit(c, nee_score);
+        }
       }
       const Rgb tr = p_pass_channels;  // e^{−σ t_surface}
       const double p_pass = std::exp(-sigma_sample * t_surface);
@@ -738,9 +752,11 @@ Rgb VolumePathTracer::TraceFrom(const Eigen::Vector3d& start_origin,
         if (fork_index >= 0) {
           PathSampler independent = sampler->Fork(fork_index);
           // The main path's next numbers: the flight it draws in the entered medium (none in
-          // fixed-proposal mode, whose flight carries across D), then its vertex's.
+          // fixed-proposal mode, whose flight carries across D) and the segment's equiangular
+          // number, then its vertex's.
           PathSampler lockstep = *sampler;
           if (!fixed) lockstep.Next();
+          if (start.equiangular) lockstep.Next();  // the segment's equiangular number
           DepositDentinInterfaceTerm(hit, dir, dt_dc, region, next, state, next_state, weight,
                                      pdf_ratio, hero, depth, light, options, &lockstep,
                                      &independent, rays, *layout, sink);

@@ -167,8 +167,8 @@ class VolumePathTracer : public Renderer {
     int hero = -1;
     Rgb weight = Rgb::Ones();
     Rgb pdf_ratio = Rgb::Ones();
-    // Light connections by equiangular MIS (RenderOptions::equiangular_light), where the pass
-    // allows it; false: one connection from every scattering vertex.
+    // Light connections by equiangular MIS (RenderOptions::equiangular_light); false: one
+    // connection from every scattering vertex.
     bool equiangular = false;
   };
   Rgb TraceFrom(const Eigen::Vector3d& origin, const Eigen::Vector3d& direction,

@@ -167,8 +167,9 @@ DerivativeCheck CheckDerivative(const DerivativeCase& c,
   options.max_depth = kMaxDepth;
   options.fixed_proposal = c.fixed_proposal;
   options.proposal_sigma_t = 0.5;
-  // The vertex connections of the gradient pass (the pairs were sized for them; the equiangular
-  // MIS estimates the same expected image, tests/equiangular_light_test.cc).
+  // Light connections from the scattering vertices only: the pairs were sized for them (the
+  // equiangular MIS estimates the same expected image, tests/equiangular_light_test.cc, but its
+  // differences with common numbers measured ~1.5x the spread for the albedos).
   options.equiangular_light = false;
   auto mean_at = [&](double delta) {
     SetParameter(x0, layout, c.index, delta, scene, tracer);
