@@ -18,7 +18,8 @@ class EquiangularSegment {
  public:
   EquiangularSegment() = default;  // empty: not Valid()
   EquiangularSegment(const Eigen::Vector3d& origin, const Eigen::Vector3d& dir,
-                     const Eigen::Vector3d& light, double t_max) {
+                     const Eigen::Vector3d& light, double t_max)
+      : t_max_(t_max) {
     const Eigen::Vector3d to_light = light - origin;
     delta_ = to_light.dot(dir);
     // A light on the ray's line: h → 0 makes the density a delta; a floor keeps it finite (the
@@ -31,7 +32,7 @@ class EquiangularSegment {
   // The distance for u in [0, 1) (inverse of the density's CDF).
   double Sample(double u) const {
     const double t = delta_ + h_ * std::tan(theta_a_ + u * (theta_b_ - theta_a_));
-    return std::clamp(t, 0.0, delta_ + h_ * std::tan(theta_b_));
+    return std::clamp(t, 0.0, t_max_);  // rounding of tan near the ends
   }
   // The density at t in [0, t_max].
   double Pdf(double t) const {
@@ -41,7 +42,7 @@ class EquiangularSegment {
   bool Valid() const { return theta_b_ > theta_a_; }  // false: an empty segment
 
  private:
-  double delta_ = 0, h_ = 1, theta_a_ = 0, theta_b_ = 0;
+  double t_max_ = 0, delta_ = 0, h_ = 1, theta_a_ = 0, theta_b_ = 0;
 };
 
 }  // namespace ivory

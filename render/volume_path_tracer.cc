@@ -92,6 +92,12 @@ double GgxG1(double cos_v, double alpha) {
   return 2 * cos_v / (cos_v + std::sqrt(a2 + (1 - a2) * cos_v * cos_v));
 }
 
+// RenderOptions::equiangular_light, which the fixed-proposal mode (isotropic, memoryless
+// proposals for derivative tests) does without.
+bool ConnectsByEquiangularMis(const RenderOptions& options) {
+  return options.equiangular_light && !options.fixed_proposal;
+}
+
 }  // namespace
 
 double BlendWeight(double q, double s) {
@@ -327,7 +333,7 @@ void VolumePathTracer::DepositDentinInterfaceTerm(
     }
     if (survives) {
       start.state = state_towards(next_dir);
-      start.equiangular = options.equiangular_light && !options.fixed_proposal;
+      start.equiangular = ConnectsByEquiangularMis(options);
       start.hero = hero;
       start.weight = w;
       start.pdf_ratio = ratio;
@@ -349,7 +355,7 @@ void VolumePathTracer::DepositDentinInterfaceTerm(
       direction_weight = ps.value / ps.pdf;
     }
     start.state = state_towards(next_dir);
-    start.equiangular = options.equiangular_light && !options.fixed_proposal;
+    start.equiangular = ConnectsByEquiangularMis(options);
     term += prefix * direction_weight / p_continue *
             TraceFrom(hit.position, next_dir, start, light, options, s, rays, nullptr, nullptr,
                       nullptr);
@@ -505,7 +511,7 @@ Rgb VolumePathTracer::TracePath(const Eigen::Vector3d& camera_origin,
                                 GradientSink* sink, const ParameterLayout* layout,
                                 AlbedoPowerTally* tally) const {
   PathStart start;
-  start.equiangular = options.equiangular_light && !options.fixed_proposal;
+  start.equiangular = ConnectsByEquiangularMis(options);
   return TraceFrom(camera_origin, camera_direction, start, light, options, sampler, rays, sink,
                    layout, tally);
 }
