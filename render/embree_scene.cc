@@ -23,7 +23,9 @@ struct PointQueryState {
   const TriangleMesh* mesh;
   unsigned geometry;
   Eigen::Vector3d p;
+  const TriangleDistanceBound* bounds;
   DentinClosestPoint* result;
+  double best;  // the nearest distance so far (the query radius at the start)
   bool found = false;
 };
 
@@ -32,21 +34,25 @@ bool DentinPointQueryCallback(RTCPointQueryFunctionArguments* args) {
   if (args->geomID != state->geometry) return false;
   const Eigen::Vector3i& tri = state->mesh->triangles[args->primID];
   const auto& pos = *state->positions;
+  // Two lower bounds of the distance first, from one cache line: most triangles a query visits
+  // are rejected without reading the vertices.
+  if (state->bounds[args->primID].CannotBeNearer(state->p, state->best)) return false;
   // Most triangles a query visits are farther than the nearest so far (the leaves' boxes stand
   // off the curved surface): reject those by the squared distance, which is the full
   // function's bit for bit, before forming the closest point, its direction and barycentrics.
   // The margin keeps every triangle the full test below could accept (sqrt is monotone and
   // correctly rounded), so the result is exactly that of testing every triangle fully.
   if (state->nondegenerate) {
-    const double radius = args->query->radius;
+    const double best = state->best;
     if (SquaredDistanceToTriangle(state->p, pos[tri[0]], pos[tri[1]], pos[tri[2]]) >=
-        radius * radius * (1 + 1e-12)) {
+        best * best * (1 + 1e-12)) {
       return false;
     }
   }
   const ClosestPointResult r =
       ClosestPointOnTriangle(state->p, pos[tri[0]], pos[tri[1]], pos[tri[2]]);
-  if (r.distance >= args->query->radius) return false;
+  if (r.distance >= state->best) return false;
+  state->best = r.distance;
   // Round up so that float rounding never culls a triangle nearer by less than an ulp.
   args->query->radius = std::nextafter(static_cast<float>(r.distance), 1e30f);
   DentinClosestPoint* out = state->result;
@@ -118,6 +124,7 @@ void EmbreeScene::BuildDentinQueryScene(int tooth) {
     for (int k = 0; k < 3; ++k) indices[3 * t + k] = static_cast<unsigned>(g.mesh->triangles[t][k]);
   }
   q.nondegenerate = NoDegenerateTriangle(g);
+  ComputeTriangleBounds(g, &q.bounds);
   rtcSetGeometryBuildQuality(q.geometry, RTC_BUILD_QUALITY_REFIT);
   rtcCommitGeometry(q.geometry);
   rtcAttachGeometryByID(q.scene, q.geometry, static_cast<unsigned>(tooth_dentin_geometry_[tooth]));
@@ -131,6 +138,18 @@ bool EmbreeScene::NoDegenerateTriangle(const Geometry& g) {
     }
   }
   return true;
+}
+
+void EmbreeScene::ComputeTriangleBounds(const Geometry& g,
+                                        std::vector<TriangleDistanceBound>* bounds) {
+  bounds->resize(g.mesh->triangles.size());
+  for (size_t t = 0; t < bounds->size(); ++t) {
+    const Eigen::Vector3i& tri = g.mesh->triangles[t];
+    const Eigen::Vector3d& a = g.positions[tri[0]];
+    const Eigen::Vector3d& b = g.positions[tri[1]];
+    const Eigen::Vector3d& c = g.positions[tri[2]];
+    (*bounds)[t] = TriangleDistanceBound(a, b, c);
+  }
 }
 
 EmbreeScene::~EmbreeScene() {
@@ -195,6 +214,7 @@ void EmbreeScene::SetDentinWeights(int tooth, const Eigen::Vector3d& weights) {
   if (tooth < static_cast<int>(dentin_queries_.size()) && dentin_queries_[tooth].scene) {
     DentinQueryScene& q = dentin_queries_[tooth];
     q.nondegenerate = NoDegenerateTriangle(g);
+    ComputeTriangleBounds(g, &q.bounds);
     rtcUpdateGeometryBuffer(q.geometry, RTC_BUFFER_TYPE_VERTEX, 0);
     rtcCommitGeometry(q.geometry);
     rtcCommitScene(q.scene);
@@ -291,7 +311,9 @@ bool EmbreeScene::ClosestDentinPoint(int tooth, const Eigen::Vector3d& p, double
   state.mesh = geometries_[geometry].mesh;
   state.geometry = static_cast<unsigned>(geometry);
   state.p = p;
+  state.bounds = dentin_queries_[tooth].bounds.data();
   state.result = result;
+  state.best = radius;
   RTCPointQuery query;
   query.x = static_cast<float>(p.x());
   query.y = static_cast<float>(p.y());

@@ -13,6 +13,7 @@
 
 #include "data/scene.h"
 #include "model/dentin_blend_shape.h"
+#include "render/triangle_geometry.h"
 
 namespace ivory {
 
@@ -107,7 +108,11 @@ class EmbreeScene {
     // triangle by its squared distance alone (SquaredDistanceToTriangle). Kept with the
     // positions by SetDentinWeights.
     bool nondegenerate = false;
+    // Lower bounds of the distance to each triangle (TriangleDistanceBound), kept with the
+    // positions by SetDentinWeights.
+    std::vector<TriangleDistanceBound> bounds;
   };
+  static void ComputeTriangleBounds(const Geometry& g, std::vector<TriangleDistanceBound>* bounds);
   static bool NoDegenerateTriangle(const Geometry& g);
   void BuildDentinQueryScene(int tooth);
 

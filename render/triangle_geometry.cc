@@ -272,6 +272,25 @@ double SquaredDistanceToTriangle(const Eigen::Vector3d& p, const Eigen::Vector3d
   return LocateInTriangle(p, v0, v1, v2, v1 - v0, v2 - v0).diff.squaredNorm();
 }
 
+TriangleDistanceBound::TriangleDistanceBound(const Eigen::Vector3d& v0, const Eigen::Vector3d& v1,
+                                             const Eigen::Vector3d& v2) {
+  center = (v0 + v1 + v2) / 3.0;
+  // The sphere about the computed centroid holds the vertices, hence the triangle (their hull).
+  radius = std::max({(v0 - center).norm(), (v1 - center).norm(), (v2 - center).norm()});
+  radius = radius * (1 + 1e-12) + 1e-300;
+  // A plane bound only where the cross product's direction is well conditioned: its error is
+  // ~u / sin θ, below 1e-12 for sin θ ≥ 1e-3 at the vertex whose edges form it. Without one the
+  // bound is the sphere's, |p − c| − r.
+  const Eigen::Vector3d e1 = v1 - v0, e2 = v2 - v0;
+  const Eigen::Vector3d n = e1.cross(e2);
+  const double scale = e1.norm() * e2.norm();
+  if (scale > 0 && n.norm() >= 1e-3 * scale) {
+    normal = n.normalized();
+    // The normal's error (≤ 1e-12) over the radius, and the centroid's rounding.
+    plane_slack = 1e-12 * (center.cwiseAbs().sum() + radius);
+  }
+}
+
 Eigen::Vector3d ClosestPointDistancePointGradient(const Eigen::Vector3d& p,
                                                   const ClosestPointResult& r) {
   return r.direction;

@@ -5,6 +5,9 @@
 #define IVORY_RENDER_TRIANGLE_GEOMETRY_H_
 
 #include <Eigen/Core>
+#include <algorithm>
+#include <cmath>
+#include <limits>
 
 namespace ivory {
 
@@ -72,6 +75,45 @@ bool IsDegenerateTriangle(const Eigen::Vector3d& v0, const Eigen::Vector3d& v1,
 // of a nearest-triangle search cheaply. Unspecified for a degenerate triangle.
 double SquaredDistanceToTriangle(const Eigen::Vector3d& p, const Eigen::Vector3d& v0,
                                  const Eigen::Vector3d& v1, const Eigen::Vector3d& v2);
+
+// A lower bound of the distance from a point to a triangle, from one cache line, for rejecting
+// most triangles of a nearest-triangle search without reading their vertices. The triangle lies
+// in its plane within a disk (c, r) about its centroid, so with h the distance of p to the plane
+// and w that of its projection to c, the distance is at least √(h² + max(0, w − r)²): tight both
+// where the surface curves away from p (outside a convex core) and towards it (inside one).
+// Margins above the rounding make CannotBeNearer false for every triangle whose
+// ClosestPointOnTriangle distance is below `best`.
+struct alignas(64) TriangleDistanceBound {
+  TriangleDistanceBound() = default;
+  TriangleDistanceBound(const Eigen::Vector3d& v0, const Eigen::Vector3d& v1,
+                        const Eigen::Vector3d& v2);
+
+  // Whether the triangle is at least `best` from p.
+  bool CannotBeNearer(const Eigen::Vector3d& p, double best) const {
+    const Eigen::Vector3d pc = p - center;
+    const double d2 = pc.squaredNorm();
+    // (Never 0: a zero lower bound proves nothing, even where best² underflows.)
+    const double bound2 =
+        std::max(best * best * (1 + 1e-12), std::numeric_limits<double>::denorm_min());
+    const double reach = best + radius;  // the bounding sphere alone: cheap, rejects far ones
+    if (d2 >= reach * reach * (1 + 1e-12)) return true;
+    // The normal's direction is good to ~1e-12 (ill-conditioned triangles have none: h = 0), so
+    // h is good to 1e-10 |p − c| ≤ 1e-10 max(1, |p − c|²) plus the triangle's own off-plane
+    // spread (plane_slack).
+    const double h = std::abs(normal.dot(pc));
+    const double eps = plane_slack + 1e-10 * std::max(1.0, d2);
+    const double h_lo = std::max(0.0, h - eps), h_hi = h + eps;
+    if (h_lo * h_lo >= bound2) return true;  // the plane alone: no square root
+    const double w2_lo = d2 * (1 - 1e-12) - h_hi * h_hi;
+    const double w_out = w2_lo > radius * radius ? std::sqrt(w2_lo) - radius : 0.0;
+    return h_lo * h_lo + w_out * w_out >= bound2;
+  }
+
+  Eigen::Vector3d center = Eigen::Vector3d::Zero();  // the centroid
+  double radius = 0;                                 // holds the vertices, rounded up
+  Eigen::Vector3d normal = Eigen::Vector3d::Zero();  // unit; zero: no plane (sphere bound only)
+  double plane_slack = 0;  // how far the triangle may stray from the plane (n, c), rounded up
+};
 
 // ∂|p - x*|/∂v_i = -b_i (p - x*)/|p - x*| with p fixed (envelope theorem: x* slides within its
 // feature, perpendicular to p - x*, so only the b_i-weighted motion of the feature counts; one

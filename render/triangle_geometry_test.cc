@@ -434,6 +434,69 @@ TEST(SquaredDistanceToTriangleTest, SquareOfTheClosestPointDistanceExactly) {
   EXPECT_GT(tested, 1900);
 }
 
+// The bound never rejects a triangle nearer than `best`, at the tightest `best` there is (the
+// next double above the true distance), for random triangles — slivers, near-degenerate ones,
+// triangles far from the origin — and points in the plane, on it, just off it and far away.
+TEST(TriangleDistanceBoundTest, NeverRejectsANearerTriangle) {
+  Rng rng(21);
+  int tested = 0, rejected_farther = 0;
+  for (int trial = 0; trial < 20000; ++trial) {
+    const Vector3d offset = trial % 5 == 0 ? rng.InCube(100) : Vector3d::Zero();
+    Vector3d v[3];
+    for (int i = 0; i < 3; ++i) v[i] = offset + rng.InCube(1);
+    if (trial % 7 == 0) v[2] = v[0] + rng.Uniform(0, 1) * (v[1] - v[0]) + rng.InCube(1e-6);
+    const Vector3d n = TriangleNormal(v[0], v[1], v[2]);
+    Vector3d p = offset + rng.InCube(trial % 3 == 0 ? 0.5 : 3);
+    if (trial % 4 == 0 && n.squaredNorm() > 0) {  // in the plane, or a hair off it
+      p -= n * n.dot(p - v[0]) / n.squaredNorm();
+      p += (trial % 8 == 0 ? 1e-9 : 0.0) * n.normalized();
+    } else if (trial % 4 == 1) {  // on an edge
+      p = v[trial % 3] + rng.Uniform(0, 1) * (v[(trial + 1) % 3] - v[trial % 3]);
+    }
+    const double d = ClosestPointOnTriangle(p, v[0], v[1], v[2]).distance;
+    const TriangleDistanceBound bound(v[0], v[1], v[2]);
+    const double just_above = std::nextafter(d, kInf);
+    EXPECT_FALSE(bound.CannotBeNearer(p, just_above)) << trial << " d " << d;
+    EXPECT_FALSE(bound.CannotBeNearer(p, 1.01 * d + 1e-12)) << trial;
+    rejected_farther += bound.CannotBeNearer(p, 0.5 * d);
+    ++tested;
+  }
+  EXPECT_EQ(tested, 20000);
+  // And it does reject: most triangles at twice the search's best distance are skipped.
+  EXPECT_GT(rejected_farther, tested / 2);
+}
+
+// The bound is at least the plane's distance and the bounding sphere's |p − c| − r (each of which
+// alone bounds the distance): it rejects every triangle a hair beyond them.
+TEST(TriangleDistanceBoundTest, AtLeastThePlaneAndTheSphereBounds) {
+  // A right triangle in z = 0 with centroid (1, 1, 0); its vertices are √(10)/3·... from it.
+  const Vector3d a(0, 0, 0), b(3, 0, 0), c(0, 3, 0);
+  const TriangleDistanceBound bound(a, b, c);
+  EXPECT_NEAR(bound.center.x(), 1, 1e-15);
+  EXPECT_NEAR(bound.center.y(), 1, 1e-15);
+  EXPECT_NEAR(bound.radius, std::sqrt(5.0), 1e-9);  // |b − c| = |(2, −1)| = √5
+  EXPECT_NEAR(std::abs(bound.normal.z()), 1, 1e-15);
+  // Above the face: the plane's distance 2 is the true distance.
+  EXPECT_TRUE(bound.CannotBeNearer(Vector3d(0.5, 0.5, 2), 2 * (1 - 1e-9)));
+  EXPECT_FALSE(bound.CannotBeNearer(Vector3d(0.5, 0.5, 2), 2 * (1 + 1e-9)));
+  // In the plane, far out along x: w − r = 21 − √5 (the true distance is 19).
+  const double in_plane = 21 - std::sqrt(5.0);
+  EXPECT_TRUE(bound.CannotBeNearer(Vector3d(22, 1, 0), in_plane * (1 - 1e-9)));
+  EXPECT_FALSE(bound.CannotBeNearer(Vector3d(22, 1, 0), in_plane * (1 + 1e-9)));
+  // Off both: √(h² + (w − r)²) with h = 4, w = 21.
+  const double both = std::hypot(4.0, in_plane);
+  EXPECT_TRUE(bound.CannotBeNearer(Vector3d(22, 1, 4), both * (1 - 1e-9)));
+  EXPECT_FALSE(bound.CannotBeNearer(Vector3d(22, 1, 4), both * (1 + 1e-9)));
+  // A sliver (sine 1e-6) gets no plane: the sphere's bound only, |p − c| − r.
+  const Vector3d s0(0, 0, 0), s1(2, 0, 0), s2(1, 1e-6, 0);
+  const TriangleDistanceBound sliver(s0, s1, s2);
+  EXPECT_EQ(sliver.normal.squaredNorm(), 0);
+  const Vector3d above(1, 0, 5);
+  const double sphere = (above - sliver.center).norm() - sliver.radius;
+  EXPECT_TRUE(sliver.CannotBeNearer(above, sphere * (1 - 1e-9)));
+  EXPECT_FALSE(sliver.CannotBeNearer(above, sphere * (1 + 1e-9)));
+}
+
 TEST(SquaredDistanceToTriangleTest, DegeneracyAsTheClosestPointSeesIt) {
   const Vector3d a(0, 0, 0), b(2, 0, 0), c(-1, 0, 0);
   EXPECT_TRUE(IsDegenerateTriangle(a, b, c));                      // collinear

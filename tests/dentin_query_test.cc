@@ -1,6 +1,7 @@
 // The sigmoid blend's closest-point query (EmbreeScene::ClosestDentinPoint) against brute force
-// over every dentin triangle: the callback's cheap rejection by squared distance must never drop
-// the nearest triangle, at the rest shape and after the blend shape moves the dentin.
+// over every dentin triangle: the callback's cheap rejections (the per-triangle distance bounds,
+// then the squared distance) must never drop the nearest triangle, at the rest shape and after
+// the blend shape moves the dentin (the bounds move with it).
 #include <gtest/gtest.h>
 
 #include <limits>
