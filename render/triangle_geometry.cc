@@ -274,20 +274,30 @@ double SquaredDistanceToTriangle(const Eigen::Vector3d& p, const Eigen::Vector3d
 
 TriangleDistanceBound::TriangleDistanceBound(const Eigen::Vector3d& v0, const Eigen::Vector3d& v1,
                                              const Eigen::Vector3d& v2) {
-  center = (v0 + v1 + v2) / 3.0;
-  // The sphere about the computed centroid holds the vertices, hence the triangle (their hull).
-  radius = std::max({(v0 - center).norm(), (v1 - center).norm(), (v2 - center).norm()});
-  radius = radius * (1 + 1e-12) + 1e-300;
-  // A plane bound only where the cross product's direction is well conditioned: its error is
-  // ~u / sin θ, below 1e-12 for sin θ ≥ 1e-3 at the vertex whose edges form it. Without one the
-  // bound is the sphere's, |p − c| − r.
-  const Eigen::Vector3d e1 = v1 - v0, e2 = v2 - v0;
-  const Eigen::Vector3d n = e1.cross(e2);
-  const double scale = e1.norm() * e2.norm();
-  if (scale > 0 && n.norm() >= 1e-3 * scale) {
-    normal = n.normalized();
-    // The normal's error (≤ 1e-12) over the radius, and the centroid's rounding.
-    plane_slack = 1e-12 * (center.cwiseAbs().sum() + radius);
+  // Everything is measured in double about the exact centroid and unit normal, and the margins
+  // cover the float rounding of the stored ones (≤ 2^-24 per component). (Measuring about the
+  // stored floats instead is not safe: Debian's GCC 12 at -O2 folds the float round trip away
+  // in its SLP vectoriser, so the "stored" values read back unrounded.)
+  auto round_up = [](double x) {
+    return std::nextafter(static_cast<float>(x * (1 + 1e-12) + 1e-300), 1e30f);
+  };
+  const Eigen::Vector3d c = (v0 + v1 + v2) / 3.0;
+  center = c.cast<float>();
+  const double center_shift = 2e-7 * c.cwiseAbs().maxCoeff();  // |center − c| ≤ √3 2^-24 |c|∞
+  const double r = std::max({(v0 - c).norm(), (v1 - c).norm(), (v2 - c).norm()});
+  // The sphere about the stored centre holds the vertices, hence the triangle (their hull).
+  radius = round_up(r + center_shift);
+  const Eigen::Vector3d n = (v1 - v0).cross(v2 - v0);
+  if (n.squaredNorm() > 0) {
+    const Eigen::Vector3d m = n.normalized();
+    normal = m.cast<float>();
+    // Any unit vector gives a valid bound with the triangle's measured distance from its plane,
+    // so a sliver's poor normal only loosens it. About the stored plane: that of (m, c), the
+    // normal's rounding over the radius (≤ 2e-7 r) and the centre's shift.
+    const double spread =
+        std::max({std::abs(m.dot(v0 - c)), std::abs(m.dot(v1 - c)), std::abs(m.dot(v2 - c))});
+    plane_slack =
+        round_up(spread + 2e-7 * r + center_shift + 1e-12 * (c.cwiseAbs().sum() + r));
   }
 }
 

@@ -76,43 +76,46 @@ bool IsDegenerateTriangle(const Eigen::Vector3d& v0, const Eigen::Vector3d& v1,
 double SquaredDistanceToTriangle(const Eigen::Vector3d& p, const Eigen::Vector3d& v0,
                                  const Eigen::Vector3d& v1, const Eigen::Vector3d& v2);
 
-// A lower bound of the distance from a point to a triangle, from one cache line, for rejecting
-// most triangles of a nearest-triangle search without reading their vertices. The triangle lies
-// in its plane within a disk (c, r) about its centroid, so with h the distance of p to the plane
-// and w that of its projection to c, the distance is at least √(h² + max(0, w − r)²): tight both
-// where the surface curves away from p (outside a convex core) and towards it (inside one).
-// Margins above the rounding make CannotBeNearer false for every triangle whose
-// ClosestPointOnTriangle distance is below `best`.
-struct alignas(64) TriangleDistanceBound {
+// A lower bound of the distance from a point to a triangle, in 32 bytes (half a cache line, so
+// that a large dentin's bounds stay in cache), for rejecting most triangles of a nearest-triangle
+// search without reading their vertices. The triangle lies within δ of a plane (n, c) and within
+// a disk of radius r about c in it, so with h the distance of p to that plane and w that of its
+// projection to c, the distance is at least √(max(0, h − δ)² + max(0, w − r)²): tight both where
+// the surface curves away from p (outside a convex core) and towards it (inside one). Stored in
+// float, evaluated in double; r and δ hold for the stored c and n (their margins cover the
+// rounding to float), and the test's margins cover the rest, so that CannotBeNearer is false for
+// every triangle whose ClosestPointOnTriangle distance is below `best`.
+struct alignas(32) TriangleDistanceBound {
   TriangleDistanceBound() = default;
   TriangleDistanceBound(const Eigen::Vector3d& v0, const Eigen::Vector3d& v1,
                         const Eigen::Vector3d& v2);
 
   // Whether the triangle is at least `best` from p.
   bool CannotBeNearer(const Eigen::Vector3d& p, double best) const {
-    const Eigen::Vector3d pc = p - center;
+    const Eigen::Vector3d pc = p - center.cast<double>();
     const double d2 = pc.squaredNorm();
     // (Never 0: a zero lower bound proves nothing, even where best² underflows.)
     const double bound2 =
         std::max(best * best * (1 + 1e-12), std::numeric_limits<double>::denorm_min());
     const double reach = best + radius;  // the bounding sphere alone: cheap, rejects far ones
     if (d2 >= reach * reach * (1 + 1e-12)) return true;
-    // The normal's direction is good to ~1e-12 (ill-conditioned triangles have none: h = 0), so
-    // h is good to 1e-10 |p − c| ≤ 1e-10 max(1, |p − c|²) plus the triangle's own off-plane
-    // spread (plane_slack).
-    const double h = std::abs(normal.dot(pc));
-    const double eps = plane_slack + 1e-10 * std::max(1.0, d2);
-    const double h_lo = std::max(0.0, h - eps), h_hi = h + eps;
+    // h of the unit normal n / |n|: |n| is 1 to 2e-7 (float components); the double rounding of
+    // the dot product is below 1e-12 |p − c| ≤ 1e-12 max(1, |p − c|²).
+    const double h = std::abs(normal.cast<double>().dot(pc));
+    const double rounding = 1e-12 * std::max(1.0, d2);
+    const double h_lo = std::max(0.0, h * (1 - 3e-7) - rounding - plane_slack);
     if (h_lo * h_lo >= bound2) return true;  // the plane alone: no square root
+    const double h_hi = h * (1 + 3e-7) + rounding;
     const double w2_lo = d2 * (1 - 1e-12) - h_hi * h_hi;
-    const double w_out = w2_lo > radius * radius ? std::sqrt(w2_lo) - radius : 0.0;
+    const double r = radius;
+    const double w_out = w2_lo > r * r ? std::sqrt(w2_lo) - r : 0.0;
     return h_lo * h_lo + w_out * w_out >= bound2;
   }
 
-  Eigen::Vector3d center = Eigen::Vector3d::Zero();  // the centroid
-  double radius = 0;                                 // holds the vertices, rounded up
-  Eigen::Vector3d normal = Eigen::Vector3d::Zero();  // unit; zero: no plane (sphere bound only)
-  double plane_slack = 0;  // how far the triangle may stray from the plane (n, c), rounded up
+  Eigen::Vector3f center = Eigen::Vector3f::Zero();  // the centroid, rounded to float
+  float radius = 0;                                  // holds the vertices about `center`
+  Eigen::Vector3f normal = Eigen::Vector3f::Zero();  // unit to 2e-7; zero: no plane (sphere only)
+  float plane_slack = 0;                             // δ: the vertices' distance from the plane
 };
 
 // ∂|p - x*|/∂v_i = -b_i (p - x*)/|p - x*| with p fixed (envelope theorem: x* slides within its

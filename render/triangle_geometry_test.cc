@@ -467,34 +467,34 @@ TEST(TriangleDistanceBoundTest, NeverRejectsANearerTriangle) {
 }
 
 // The bound is at least the plane's distance and the bounding sphere's |p − c| − r (each of which
-// alone bounds the distance): it rejects every triangle a hair beyond them.
+// alone bounds the distance), and √(h² + (w − r)²) off both: it rejects every triangle a little
+// (its float storage: 1e-6) beyond them, and none a little nearer.
 TEST(TriangleDistanceBoundTest, AtLeastThePlaneAndTheSphereBounds) {
-  // A right triangle in z = 0 with centroid (1, 1, 0); its vertices are √(10)/3·... from it.
+  // A right triangle in z = 0 with centroid (1, 1, 0), farthest from it at b and c (√5).
   const Vector3d a(0, 0, 0), b(3, 0, 0), c(0, 3, 0);
   const TriangleDistanceBound bound(a, b, c);
-  EXPECT_NEAR(bound.center.x(), 1, 1e-15);
-  EXPECT_NEAR(bound.center.y(), 1, 1e-15);
-  EXPECT_NEAR(bound.radius, std::sqrt(5.0), 1e-9);  // |b − c| = |(2, −1)| = √5
-  EXPECT_NEAR(std::abs(bound.normal.z()), 1, 1e-15);
-  // Above the face: the plane's distance 2 is the true distance.
-  EXPECT_TRUE(bound.CannotBeNearer(Vector3d(0.5, 0.5, 2), 2 * (1 - 1e-9)));
-  EXPECT_FALSE(bound.CannotBeNearer(Vector3d(0.5, 0.5, 2), 2 * (1 + 1e-9)));
-  // In the plane, far out along x: w − r = 21 − √5 (the true distance is 19).
-  const double in_plane = 21 - std::sqrt(5.0);
-  EXPECT_TRUE(bound.CannotBeNearer(Vector3d(22, 1, 0), in_plane * (1 - 1e-9)));
-  EXPECT_FALSE(bound.CannotBeNearer(Vector3d(22, 1, 0), in_plane * (1 + 1e-9)));
-  // Off both: √(h² + (w − r)²) with h = 4, w = 21.
-  const double both = std::hypot(4.0, in_plane);
-  EXPECT_TRUE(bound.CannotBeNearer(Vector3d(22, 1, 4), both * (1 - 1e-9)));
-  EXPECT_FALSE(bound.CannotBeNearer(Vector3d(22, 1, 4), both * (1 + 1e-9)));
-  // A sliver (sine 1e-6) gets no plane: the sphere's bound only, |p − c| − r.
-  const Vector3d s0(0, 0, 0), s1(2, 0, 0), s2(1, 1e-6, 0);
-  const TriangleDistanceBound sliver(s0, s1, s2);
-  EXPECT_EQ(sliver.normal.squaredNorm(), 0);
+  EXPECT_EQ(bound.center, Eigen::Vector3f(1, 1, 0));
+  EXPECT_NEAR(bound.radius, std::sqrt(5.0), 1e-6);
+  EXPECT_GE(bound.radius, std::sqrt(5.0));
+  EXPECT_EQ(std::abs(bound.normal.z()), 1.0f);
+  EXPECT_LT(bound.plane_slack, 1e-6);  // the float rounding of c and n
+  auto expect_bound = [](const TriangleDistanceBound& t, const Vector3d& p, double value) {
+    EXPECT_TRUE(t.CannotBeNearer(p, value * (1 - 1e-6))) << p.transpose();
+    EXPECT_FALSE(t.CannotBeNearer(p, value * (1 + 1e-6))) << p.transpose();
+  };
+  expect_bound(bound, Vector3d(0.5, 0.5, 2), 2);  // above the face: the plane's, exact
+  const double in_plane = 21 - std::sqrt(5.0);     // in the plane far along x: w − r
+  expect_bound(bound, Vector3d(22, 1, 0), in_plane);
+  expect_bound(bound, Vector3d(22, 1, 4), std::hypot(4.0, in_plane));  // h = 4, w = 21
+  // A sliver (sine 1e-6 at a vertex) keeps its plane: δ is measured, not assumed.
+  const TriangleDistanceBound sliver(Vector3d(0, 0, 0), Vector3d(2, 0, 0), Vector3d(1, 1e-6, 0));
+  EXPECT_LT(sliver.plane_slack, 1e-6);
+  expect_bound(sliver, Vector3d(1, 0, 5), 5);
+  // A degenerate triangle (a segment) has none: the sphere's bound only, |p − c| − r.
+  const TriangleDistanceBound segment(Vector3d(0, 0, 0), Vector3d(2, 0, 0), Vector3d(1, 0, 0));
+  EXPECT_EQ(segment.normal.squaredNorm(), 0);
   const Vector3d above(1, 0, 5);
-  const double sphere = (above - sliver.center).norm() - sliver.radius;
-  EXPECT_TRUE(sliver.CannotBeNearer(above, sphere * (1 - 1e-9)));
-  EXPECT_FALSE(sliver.CannotBeNearer(above, sphere * (1 + 1e-9)));
+  expect_bound(segment, above, (above - segment.center.cast<double>()).norm() - segment.radius);
 }
 
 TEST(SquaredDistanceToTriangleTest, DegeneracyAsTheClosestPointSeesIt) {
