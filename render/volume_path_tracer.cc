@@ -552,9 +552,11 @@ Rgb VolumePathTracer::TraceFrom(const Eigen::Vector3d& start_origin,
 
   // Adds L_k to the radiance and, in the gradient pass, L_k (S_k + s_k^NEE) to the sink.
   auto mis_weight = [&]() -> Rgb { return weight / pdf_ratio.mean(); };
-  auto contribute = [&](const Rgb& contribution) {
+  // `vertices` bins it in the albedo-power tally (an equiangular connection's vertex is one more
+  // than the path's).
+  auto contribute = [&](const Rgb& contribution, int vertices) {
     radiance += contribution;
-    if (tally) tally->Add(volume_vertices, contribution);
+    if (tally) tally->Add(vertices, contribution);
     if (sink) {
       sink->Deposit(contribution, path_score);
       sink->Deposit(contribution, nee_score);
@@ -564,6 +566,26 @@ Rgb VolumePathTracer::TraceFrom(const Eigen::Vector3d& start_origin,
     *wl = light.position - p;
     *r = wl->norm();
     *wl /= *r;
+  };
+  // Next-event estimation from the medium vertex v, reached along `dir`: the phase towards the
+  // light, the shadow transmittance and the inverse square, times `mis` (the prefix's weight and
+  // the connection's MIS). In the gradient pass `own_scores` adds the connection's scores beyond
+  // the path's before the phase's (an equiangular point's segment and vertex).
+  auto connect_vertex = [&](const ScatteringVertex& v, const Eigen::Vector3d& dl_dc, const Rgb& mis,
+                            int vertices, auto&& own_scores) {
+    Eigen::Vector3d wl;
+    double r;
+    to_light(v.position, &wl, &r);
+    const double mu_l = dir.dot(wl);
+    if (nee) {
+      nee->Clear();
+      own_scores();
+      ScorePhase(v, dl_dc, mu_l, *layout, nee);
+    }
+    const Rgb fp = EvalTwoLobe(v.phase, mu_l);
+    const Rgb tl =
+        ShadowTransmittance(v.position, wl, r, state, rays, -1, -1, nee, layout, smooth_normals);
+    contribute(mis * fp * tl * light.intensity / (r * r), vertices);
   };
   // Russian roulette on the max channel of the weight; false: the path ends. The fixed-
   // proposal mode keeps every path (its weights must not decide the path).
@@ -633,19 +655,8 @@ Rgb VolumePathTracer::TraceFrom(const Eigen::Vector3d& start_origin,
         }
 
         // ---- Next-event estimation to the point light.
-        Eigen::Vector3d wl;
-        double r;
-        to_light(v.position, &wl, &r);
-        const double mu_l = dir.dot(wl);
-        if (nee) {
-          nee->Clear();
-          ScorePhase(v, dl_dc, mu_l, *layout, nee);
-        }
-        const Rgb fp = EvalTwoLobe(v.phase, mu_l);
-        const Rgb tl = ShadowTransmittance(v.position, wl, r, state, rays, -1, -1, nee, layout,
-                                           smooth_normals);
-        const Rgb mis = light_mis ? segment_mis(t, v.albedo) : mis_weight();
-        contribute(mis * fp * tl * light.intensity / (r * r));
+        connect_vertex(v, dl_dc, light_mis ? segment_mis(t, v.albedo) : mis_weight(),
+                       volume_vertices, [] {});
 
         if (++depth >= options.max_depth) break;
         // ---- Phase sampling: the hero channel's two-lobe HG (or isotropic).
@@ -671,29 +682,14 @@ Rgb VolumePathTracer::TraceFrom(const Eigen::Vector3d& start_origin,
       if (light_mis) {
         const double t_eq = segment.Sample(u_equiangular);
         const ScatteringVertex v = MakeScatteringVertex(region, origin + t_eq * dir);
-        Eigen::Vector3d wl;
-        double r;
-        to_light(v.position, &wl, &r);
-        // Its score beyond the path's: the segment to t_eq, the vertex, the phase towards the
-        // light and the shadow segments (as a vertex connection's; the MIS weights are
-        // sampling choices and carry no score).
-        if (nee) {
-          nee->Clear();
-          const Eigen::Vector3d dl_dc = BlendWeightGradient(v);
+        const Eigen::Vector3d dl_dc = nee ? BlendWeightGradient(v) : Eigen::Vector3d::Zero();
+        // Its score beyond the path's: the segment to t_eq, the vertex, then (as a vertex
+        // connection's) the phase towards the light and the shadow segments; the MIS weights
+        // are sampling choices and carry no score.
+        connect_vertex(v, dl_dc, segment_mis(t_eq, v.albedo), volume_vertices + 1, [&] {
           ScoreSegment(region, t_eq, *layout, nee);
           ScoreScattering(v, dl_dc, *layout, nee);
-          ScorePhase(v, dl_dc, dir.dot(wl), *layout, nee);
-        }
-        const Rgb tl = ShadowTransmittance(v.position, wl, r, state, rays, -1, -1, nee, layout,
-                                           smooth_normals);
-        const Rgb c = segment_mis(t_eq, v.albedo) * EvalTwoLobe(v.phase, dir.dot(wl)) * tl *
-                      light.intensity / (r * r);
-        radiance += c;
-        if (tally) tally->Add(volume_vertices + 1, c);  // the connection's own vertex
-        if (sink) {
-          sink->Deposit(c, path_score);
-          sink->Deposit(c, nee_score);
-        }
+        });
       }
       const Rgb tr = p_pass_channels;  // e^{−σ t_surface}
       const double p_pass = std::exp(-sigma_sample * t_surface);
@@ -728,7 +724,8 @@ Rgb VolumePathTracer::TraceFrom(const Eigen::Vector3d& start_origin,
         }
         const Rgb tl = ShadowTransmittance(hit.position, wl, r, state, rays, hit.geometry,
                                            hit.triangle, nee, layout, smooth_normals);
-        contribute(mis_weight() * albedo / kPi * cos_l * tl * light.intensity / (r * r));
+        contribute(mis_weight() * albedo / kPi * cos_l * tl * light.intensity / (r * r),
+                   volume_vertices);
       }
       if (++depth >= options.max_depth) break;
       const double u0 = sampler->Next(), u1 = sampler->Next();
