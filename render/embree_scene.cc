@@ -34,12 +34,11 @@ bool DentinPointQueryCallback(RTCPointQueryFunctionArguments* args) {
   if (args->geomID != state->geometry) return false;
   const Eigen::Vector3i& tri = state->mesh->triangles[args->primID];
   const auto& pos = *state->positions;
-  // Two lower bounds of the distance first, from one cache line: most triangles a query visits
-  // are rejected without reading the vertices.
-  if (state->bounds[args->primID].CannotBeNearer(state->p, state->best)) return false;
   // Most triangles a query visits are farther than the nearest so far (the leaves' boxes stand
-  // off the curved surface): reject those by the squared distance, which is the full
-  // function's bit for bit, before forming the closest point, its direction and barycentrics.
+  // off the curved surface). First a lower bound of the distance from 32 bytes per triangle
+  // (TriangleDistanceBound) rejects most of them without reading the vertices; the squared
+  // distance, which is the full function's bit for bit, rejects most of the rest before forming
+  // the closest point, its direction and barycentrics.
   // The margin keeps every triangle the full test below could accept (sqrt is monotone and
   // correctly rounded), so the result is exactly that of testing every triangle fully.
   if (state->nondegenerate) {
