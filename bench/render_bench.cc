@@ -85,6 +85,14 @@ void BM_DentinPointQuery(benchmark::State& state) {
   }
   state.counters["queries/s"] = queries / seconds;
   state.counters["found_fraction"] = double(found) / queries;
+  // What the queries did, counted in one untimed pass over the same points.
+  DentinQueryCounts counts;
+  for (const Eigen::Vector3d& p : points) {
+    DentinClosestPoint c;
+    s.tracer->embree().ClosestDentinPoint(0, p, radius, &c, &counts);
+  }
+  state.counters["callbacks/query"] = double(counts.callbacks) / counts.queries;
+  state.counters["bound_rejects"] = double(counts.rejected_by_bound) / counts.callbacks;
 }
 BENCHMARK(BM_DentinPointQuery)->Arg(1)->Arg(14)->UseRealTime()->Unit(benchmark::kMillisecond);
 

@@ -27,11 +27,14 @@ struct PointQueryState {
   DentinClosestPoint* result;
   double best;  // the nearest distance so far (the query radius at the start)
   bool found = false;
+  DentinQueryCounts* counts = nullptr;
 };
 
 bool DentinPointQueryCallback(RTCPointQueryFunctionArguments* args) {
   auto* state = static_cast<PointQueryState*>(args->userPtr);
   if (args->geomID != state->geometry) return false;
+  DentinQueryCounts* counts = state->counts;
+  if (counts) ++counts->callbacks;
   const Eigen::Vector3i& tri = state->mesh->triangles[args->primID];
   const auto& pos = *state->positions;
   // Most triangles a query visits are farther than the nearest so far (the leaves' boxes stand
@@ -41,10 +44,15 @@ bool DentinPointQueryCallback(RTCPointQueryFunctionArguments* args) {
   // the closest point, its direction and barycentrics.
   // The margin keeps every triangle the full test below could accept (sqrt is monotone and
   // correctly rounded), so the result is exactly that of testing every triangle fully.
+  if (state->bounds[args->primID].CannotBeNearer(state->p, state->best)) {
+    if (counts) ++counts->rejected_by_bound;
+    return false;
+  }
   if (state->nondegenerate) {
     const double best = state->best;
     if (SquaredDistanceToTriangle(state->p, pos[tri[0]], pos[tri[1]], pos[tri[2]]) >=
         best * best * (1 + 1e-12)) {
+      if (counts) ++counts->rejected_by_squared_distance;
       return false;
     }
   }
@@ -302,7 +310,7 @@ void EmbreeScene::SetVertexNormals(int geometry, std::vector<Eigen::Vector3d> no
 }
 
 bool EmbreeScene::ClosestDentinPoint(int tooth, const Eigen::Vector3d& p, double radius,
-                                     DentinClosestPoint* result) const {
+                                     DentinClosestPoint* result, DentinQueryCounts* counts) const {
   const int geometry = tooth_dentin_geometry_[tooth];
   PointQueryState state;
   state.positions = &geometries_[geometry].positions;
@@ -313,6 +321,8 @@ bool EmbreeScene::ClosestDentinPoint(int tooth, const Eigen::Vector3d& p, double
   state.bounds = dentin_queries_[tooth].bounds.data();
   state.result = result;
   state.best = radius;
+  state.counts = counts;
+  if (counts) ++counts->queries;
   RTCPointQuery query;
   query.x = static_cast<float>(p.x());
   query.y = static_cast<float>(p.y());

@@ -8,6 +8,7 @@
 #include <embree3/rtcore.h>
 
 #include <Eigen/Core>
+#include <cstdint>
 #include <string>
 #include <vector>
 
@@ -42,6 +43,16 @@ struct DentinClosestPoint {
   double b[3] = {0, 0, 0};
 };
 
+// What one closest-point query did, for tests and benchmarks of its rejections: the triangles
+// Embree's traversal handed to the callback, those the distance bound rejected, and those the
+// squared distance rejected (the rest formed a closest point).
+struct DentinQueryCounts {
+  uint64_t queries = 0;
+  uint64_t callbacks = 0;
+  uint64_t rejected_by_bound = 0;
+  uint64_t rejected_by_squared_distance = 0;
+};
+
 class EmbreeScene {
  public:
   explicit EmbreeScene(const Scene& scene);
@@ -55,8 +66,9 @@ class EmbreeScene {
                  double t_max, SurfaceHit* hit) const;
 
   // Closest point of tooth `tooth`'s dentin surface to p within `radius`. Thread-safe.
+  // With `counts`, adds what the query did to it.
   bool ClosestDentinPoint(int tooth, const Eigen::Vector3d& p, double radius,
-                          DentinClosestPoint* result) const;
+                          DentinClosestPoint* result, DentinQueryCounts* counts = nullptr) const;
 
   // Deforms tooth `tooth`'s dentin to D(c) (paper eq. 5) and refits the BVH. Not thread-safe
   // with respect to queries.

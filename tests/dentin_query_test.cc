@@ -4,8 +4,10 @@
 // the blend shape moves the dentin (the bounds move with it).
 #include <gtest/gtest.h>
 
+#include <cstdio>
 #include <limits>
 #include <random>
+#include <string>
 
 #include "render/embree_scene.h"
 #include "render/triangle_geometry.h"
@@ -77,6 +79,42 @@ TEST(DentinClosestPointTest, MatchesBruteForceAtAnyWeights) {
     }
   }
   EXPECT_GT(found, compared / 4);  // the points do probe the query, not only its cut-off
+}
+
+// The query's cheap rejections do run: in the enamel shell, where the tracer queries, most
+// triangles that Embree's traversal hands to the callback are rejected by the 32-byte distance
+// bound before any vertex is read, and only a few form a closest point. (Both rejections only
+// save time — results are the same without them, which the test above cannot see; the ball of
+// bench/cycles_scenes measured 74 callbacks per query, 64 % rejected by the bound.)
+TEST(DentinClosestPointTest, MostTrianglesAreRejectedByTheDistanceBound) {
+  Scene scene;
+  scene.teeth.push_back(MakeSphereTooth(4, 2, MakeMedium(Rgb::Ones(), Rgb::Ones()),
+                                        MakeMedium(Rgb::Ones(), Rgb::Ones()), 4));
+  EmbreeScene embree(scene);
+  std::mt19937_64 rng(23);
+  std::normal_distribution<double> n(0.0, 1.0);
+  std::uniform_real_distribution<double> u(2.2, 3.8);  // radii in the enamel shell
+  DentinQueryCounts counts;
+  int found = 0;
+  for (int i = 0; i < 2000; ++i) {
+    const Eigen::Vector3d p = Eigen::Vector3d(n(rng), n(rng), n(rng)).normalized() * u(rng);
+    DentinClosestPoint c;
+    found += embree.ClosestDentinPoint(0, p, 2.0, &c, &counts);
+  }
+  EXPECT_EQ(found, 2000);
+  EXPECT_EQ(counts.queries, 2000u);
+  const double per_query = double(counts.callbacks) / counts.queries;
+  const double by_bound = double(counts.rejected_by_bound) / counts.callbacks;
+  const double by_squared = double(counts.rejected_by_squared_distance) / counts.callbacks;
+  const double formed = 1 - by_bound - by_squared;
+  RecordProperty("callbacks_per_query", std::to_string(per_query));
+  std::printf(
+      "callbacks per query %.1f; rejected by the bound %.3f, by the squared distance "
+      "%.3f; closest points formed %.3f\n",
+      per_query, by_bound, by_squared, formed);
+  EXPECT_GT(per_query, 10);  // the traversal does hand over many triangles per query
+  EXPECT_GT(by_bound, 0.5);
+  EXPECT_LT(formed, 0.15);
 }
 
 }  // namespace
