@@ -67,6 +67,13 @@ DEFINE_int32(threads, 0, "Render threads (0: every core).");
 DEFINE_int32(holdout_every, 0, "Held-out loss every N iterations (0: 5 full, 1 quick).");
 DEFINE_bool(jaw, true, "Full mode: also run (b), the 14-tooth jaw.");
 DEFINE_bool(grid_start, true, "Full mode: also start from --init=grid.");
+DEFINE_string(optimizers, "adam,gauss_newton,lbfgs,ncg",
+              "Comma-separated optimisers of the literature-start and jaw runs (the grid start "
+              "runs those of adam, lbfgs, ncg listed here). A subset, e.g. gauss_newton alone at "
+              "a longer --budget_seconds, studies one optimiser without the others' time.");
+DEFINE_bool(ablation, true, "Run the Fig. 9 ablation (three Gauss-Newton runs).");
+DEFINE_bool(phase_known_controls, true,
+            "Run the control fits with the true phase functions given (Adam, Gauss-Newton).");
 DEFINE_uint64(seed, 1, "Seed of the truth perturbation and the photos.");
 DEFINE_string(evaluate, "",
               "Comma-separated run folders (each with a fit.json): skip the study and write "
@@ -81,8 +88,36 @@ namespace {
 
 // Every optimiser on the literature start and the jaw; the grid start (a second start point,
 // for the three optimisers the issue names) leaves Gauss–Newton out to keep the study's length.
+// --optimizers selects among them.
 const std::vector<std::string> kOptimizers = {"adam", "gauss_newton", "lbfgs", "ncg"};
 const std::vector<std::string> kGridOptimizers = {"adam", "lbfgs", "ncg"};
+
+// The optimisers of `all` that --optimizers lists, in `all`'s order.
+std::vector<std::string> Selected(const std::vector<std::string>& all) {
+  std::vector<std::string> names, out;
+  std::stringstream list(FLAGS_optimizers);
+  for (std::string name; std::getline(list, name, ',');) names.push_back(name);
+  for (const std::string& o : all) {
+    if (std::find(names.begin(), names.end(), o) != names.end()) out.push_back(o);
+  }
+  return out;
+}
+
+// An error for each name in --optimizers that is not an optimiser, or for an empty list.
+bool CheckOptimizersFlag(std::string* error) {
+  std::stringstream list(FLAGS_optimizers);
+  int n = 0;
+  for (std::string name; std::getline(list, name, ',');) {
+    if (std::find(kOptimizers.begin(), kOptimizers.end(), name) == kOptimizers.end()) {
+      *error = "--optimizers: unknown optimiser \"" + name + "\" (one of adam, gauss_newton, " +
+               "lbfgs, ncg)";
+      return false;
+    }
+    ++n;
+  }
+  if (n == 0) *error = "--optimizers: empty list";
+  return n > 0;
+}
 
 int Fail(const std::string& message) {
   std::fprintf(stderr, "recovery_study: %s\n", message.c_str());
@@ -266,7 +301,10 @@ bool SingleIncisorSection(const Invocation& inv, const StudyConfig& cfg, bool gr
     }
     StartRuns sr;
     sr.start = start_name;
-    if (!RunOptimizers(single, start, start_name == "grid" ? kGridOptimizers : kOptimizers,
+    const std::vector<std::string> optimizers =
+        Selected(start_name == "grid" ? kGridOptimizers : kOptimizers);
+    if (optimizers.empty()) continue;  // the grid start when only gauss_newton is selected
+    if (!RunOptimizers(single, start, optimizers,
                        s->groups, cfg.budget, s->timing, cfg,
                        inv.out + "/single/" + start_name + "_", &sr.runs, error)) {
       return false;
@@ -363,7 +401,7 @@ bool JawSection(const Invocation& inv, const StudyConfig& cfg, bool jaw_flag, in
   const ImageErrors jaw_truth =
       EvaluateImages(jaw, jaw.truth_physical, jaw_cfg, &jaw.truth_renders);
   std::vector<RunResult> runs;
-  if (!RunOptimizers(jaw, jaw.scene, kOptimizers, groups, cfg.budget, jaw_timing, jaw_cfg,
+  if (!RunOptimizers(jaw, jaw.scene, Selected(kOptimizers), groups, cfg.budget, jaw_timing, jaw_cfg,
                      inv.out + "/jaw/literature_", &runs, error) ||
       !WriteRunsPlot(inv.out + "/convergence_jaw.png", runs, error)) {
     return false;
@@ -404,9 +442,11 @@ bool AcceptanceAndIdentifiability(const Invocation& inv, const StudyConfig& cfg,
   const ImageErrors& truth_images = s.truth_images;
   *md << "## Acceptance checks (single incisor, literature start)\n\n"
       << CommandLine(inv.command, inv.date)
-      << "The last two rows are the control runs: Adam and Gauss-Newton from the literature "
-         "start with the true phase functions given (the same "
-      << cfg.budget << " s budget).\n\n"
+      << (FLAGS_phase_known_controls
+              ? "The last two rows are the control runs: Adam and Gauss-Newton from the "
+                "literature start with the true phase functions given (the same " +
+                    Fmt("%g", cfg.budget) + " s budget).\n\n"
+              : std::string("No control runs in this invocation (--nophase_known_controls).\n\n"))
       << AcceptanceSection(single, checked_runs, fit_res,
                            truth_images.held.Relative() / truth_images.fitted.Relative(),
                            cfg.quick);
@@ -430,6 +470,7 @@ int Main(const std::string& command) {
   const std::string out = FLAGS_out;
   if (!FLAGS_evaluate.empty()) return EvaluateRuns(command, cfg, out);
   std::string error;
+  if (!CheckOptimizersFlag(&error)) return Fail(error);
   if (!MakeDirectories(out, &error)) return Fail(error);
   const Invocation inv = {command, Now(), out};
   std::ostringstream md;
@@ -440,9 +481,15 @@ int Main(const std::string& command) {
     return Fail(error);
   }
   std::vector<RunResult> checked_runs = single.literature_runs;
-  if (!PhaseKnownControls(cfg, out, single, &checked_runs, &error) ||
-      !AblationSection(inv, cfg, single, &md, &error) ||
-      !JawSection(inv, cfg, FLAGS_jaw, FLAGS_jaw_photo_spp, FLAGS_seed, single.groups, &md,
+  if (FLAGS_phase_known_controls && !PhaseKnownControls(cfg, out, single, &checked_runs, &error)) {
+    return Fail(error);
+  }
+  if (FLAGS_ablation) {
+    if (!AblationSection(inv, cfg, single, &md, &error)) return Fail(error);
+  } else {
+    md << "## Fig. 9 ablation\n\nSkipped in this run (--noablation): no figures.\n\n";
+  }
+  if (!JawSection(inv, cfg, FLAGS_jaw, FLAGS_jaw_photo_spp, FLAGS_seed, single.groups, &md,
                   &error) ||
       !AcceptanceAndIdentifiability(inv, cfg, single, checked_runs, &md, &error)) {
     return Fail(error);

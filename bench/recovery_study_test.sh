@@ -33,4 +33,10 @@ e="$out/eval/EVALUATION.md"
 row="$(grep -F "| $out/study/single/literature_gauss_newton |" "$e" | sed 's/^| [^|]* |//')"
 test -n "$row" || { echo "EVALUATION.md has no row for the run"; exit 1; }
 grep -qF -- "| gauss_newton |$row" "$r" || { echo "--evaluate differs from RESULTS.md: $row"; exit 1; }
+# A misspelt --optimizers is refused by name before any work.
+if "$study" --quick --out="$out/bad" --optimizers=gauss_newton,gauss-newton 2> "$out/bad.err"; then
+  echo "--optimizers=gauss-newton was accepted"; exit 1
+fi
+grep -qF 'unknown optimiser "gauss-newton"' "$out/bad.err"
+test ! -e "$out/bad/RESULTS.md"
 echo "recovery_study_test: ok"
