@@ -73,7 +73,8 @@ DEFINE_string(optimizers, "adam,gauss_newton,lbfgs,ncg",
               "a longer --budget_seconds, studies one optimiser without the others' time.");
 DEFINE_bool(ablation, true, "Run the Fig. 9 ablation (three Gauss-Newton runs).");
 DEFINE_bool(phase_known_controls, true,
-            "Run the control fits with the true phase functions given (Adam, Gauss-Newton).");
+            "Run the control fits with the true phase functions given (those of Adam and "
+            "Gauss-Newton that --optimizers lists).");
 DEFINE_uint64(seed, 1, "Seed of the truth perturbation and the photos.");
 DEFINE_string(evaluate, "",
               "Comma-separated run folders (each with a fit.json): skip the study and write "
@@ -338,7 +339,7 @@ bool PhaseKnownControls(const StudyConfig& cfg, const std::string& out, const Si
     if (k == ParameterKind::kBeta || k == ParameterKind::kG) x[i] = single.truth_physical[i];
   }
   UnpackParameters(x, layout, &phase_known);
-  for (const std::string opt : {"adam", "gauss_newton"}) {
+  for (const std::string& opt : Selected({"adam", "gauss_newton"})) {
     RunResult control;
     control.label = opt + ", phase known";
     if (!RunFit(single, phase_known, opt, s.groups, cfg.budget, s.timing, cfg,
@@ -443,8 +444,8 @@ bool AcceptanceAndIdentifiability(const Invocation& inv, const StudyConfig& cfg,
   *md << "## Acceptance checks (single incisor, literature start)\n\n"
       << CommandLine(inv.command, inv.date)
       << (FLAGS_phase_known_controls
-              ? "The last two rows are the control runs: Adam and Gauss-Newton from the "
-                "literature start with the true phase functions given (the same " +
+              ? "The rows '..., phase known' are the control runs: from the literature start "
+                "with the true phase functions given (the same " +
                     Fmt("%g", cfg.budget) + " s budget).\n\n"
               : std::string("No control runs in this invocation (--nophase_known_controls).\n\n"))
       << AcceptanceSection(single, checked_runs, fit_res,
