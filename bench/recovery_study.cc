@@ -305,8 +305,7 @@ bool SingleIncisorSection(const Invocation& inv, const StudyConfig& cfg, bool gr
     const std::vector<std::string> optimizers =
         Selected(start_name == "grid" ? kGridOptimizers : kOptimizers);
     if (optimizers.empty()) continue;  // the grid start when only gauss_newton is selected
-    if (!RunOptimizers(single, start, optimizers,
-                       s->groups, cfg.budget, s->timing, cfg,
+    if (!RunOptimizers(single, start, optimizers, s->groups, cfg.budget, s->timing, cfg,
                        inv.out + "/single/" + start_name + "_", &sr.runs, error)) {
       return false;
     }
