@@ -77,7 +77,9 @@ DEFINE_string(init, "literature",
               "search of a homogeneous tooth).");
 DEFINE_int32(grid_points, 50000, "Points of the --init=grid search.");
 DEFINE_string(fit, "enamel,dentin,shape",
-              "Parameter groups to fit: enamel, dentin, shape, surface, gums, diffuse.");
+              "Parameter groups to fit: enamel, dentin (their extinction and albedo), shape "
+              "(the dentin blend weights), surface (absorption), gums, diffuse (cavity albedo), "
+              "phase (beta, g1, g2 of the fitted media; without it they stay at the scene's).");
 DEFINE_bool(staged, false,
             "Paper Fig. 9 schedule: enamel only, then + dentin and shape, then + the rest of "
             "--fit; --iterations split evenly.");
