@@ -93,31 +93,38 @@ namespace {
 const std::vector<std::string> kOptimizers = {"adam", "gauss_newton", "lbfgs", "ncg"};
 const std::vector<std::string> kGridOptimizers = {"adam", "lbfgs", "ncg"};
 
+// The items of --optimizers, in its order (empty items dropped).
+std::vector<std::string> ListedOptimizers() {
+  std::vector<std::string> names;
+  std::stringstream list(FLAGS_optimizers);
+  for (std::string name; std::getline(list, name, ',');) {
+    if (!name.empty()) names.push_back(name);
+  }
+  return names;
+}
+
 // The optimisers of `all` that --optimizers lists, in `all`'s order.
 std::vector<std::string> Selected(const std::vector<std::string>& all) {
-  std::vector<std::string> names, out;
-  std::stringstream list(FLAGS_optimizers);
-  for (std::string name; std::getline(list, name, ',');) names.push_back(name);
+  const std::vector<std::string> names = ListedOptimizers();
+  std::vector<std::string> out;
   for (const std::string& o : all) {
     if (std::find(names.begin(), names.end(), o) != names.end()) out.push_back(o);
   }
   return out;
 }
 
-// An error for each name in --optimizers that is not an optimiser, or for an empty list.
+// An error for a name in --optimizers that is not an optimiser, or for an empty list.
 bool CheckOptimizersFlag(std::string* error) {
-  std::stringstream list(FLAGS_optimizers);
-  int n = 0;
-  for (std::string name; std::getline(list, name, ',');) {
+  const std::vector<std::string> names = ListedOptimizers();
+  for (const std::string& name : names) {
     if (std::find(kOptimizers.begin(), kOptimizers.end(), name) == kOptimizers.end()) {
       *error = "--optimizers: unknown optimiser \"" + name + "\" (one of adam, gauss_newton, " +
                "lbfgs, ncg)";
       return false;
     }
-    ++n;
   }
-  if (n == 0) *error = "--optimizers: empty list";
-  return n > 0;
+  if (names.empty()) *error = "--optimizers: empty list";
+  return !names.empty();
 }
 
 int Fail(const std::string& message) {
@@ -294,6 +301,9 @@ bool SingleIncisorSection(const Invocation& inv, const StudyConfig& cfg, bool gr
   if (!cfg.quick && grid_start) start_names.push_back("grid");
   std::string grid_note;
   for (const std::string& start_name : start_names) {
+    const std::vector<std::string> optimizers =
+        Selected(start_name == "grid" ? kGridOptimizers : kOptimizers);
+    if (optimizers.empty()) continue;  // the grid start when only gauss_newton is selected
     Scene start = single.scene;
     if (start_name == "grid") {
       if (!GridStart(cfg, &start, &grid_note, error)) return false;
@@ -302,9 +312,6 @@ bool SingleIncisorSection(const Invocation& inv, const StudyConfig& cfg, bool gr
     }
     StartRuns sr;
     sr.start = start_name;
-    const std::vector<std::string> optimizers =
-        Selected(start_name == "grid" ? kGridOptimizers : kOptimizers);
-    if (optimizers.empty()) continue;  // the grid start when only gauss_newton is selected
     if (!RunOptimizers(single, start, optimizers, s->groups, cfg.budget, s->timing, cfg,
                        inv.out + "/single/" + start_name + "_", &sr.runs, error)) {
       return false;
