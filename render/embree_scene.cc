@@ -74,6 +74,55 @@ bool DentinPointQueryCallback(RTCPointQueryFunctionArguments* args) {
   return true;
 }
 
+// The float ray of origin + t dir, t in (t_min, t_max), with no hit yet.
+RTCRayHit MakeRayHit(const Eigen::Vector3d& origin, const Eigen::Vector3d& dir, double t_min,
+                     double t_max) {
+  RTCRayHit rh;
+  rh.ray.org_x = static_cast<float>(origin.x());
+  rh.ray.org_y = static_cast<float>(origin.y());
+  rh.ray.org_z = static_cast<float>(origin.z());
+  rh.ray.dir_x = static_cast<float>(dir.x());
+  rh.ray.dir_y = static_cast<float>(dir.y());
+  rh.ray.dir_z = static_cast<float>(dir.z());
+  rh.ray.tnear = static_cast<float>(t_min);
+  rh.ray.tfar = t_max >= std::numeric_limits<float>::max() ? std::numeric_limits<float>::infinity()
+                                                           : static_cast<float>(t_max);
+  rh.ray.time = 0.f;
+  rh.ray.mask = 0xFFFFFFFFu;
+  rh.ray.id = 0;
+  rh.ray.flags = 0;
+  rh.hit.geomID = RTC_INVALID_GEOMETRY_ID;
+  rh.hit.instID[0] = RTC_INVALID_GEOMETRY_ID;
+  return rh;
+}
+
+// IntersectAll's context: Embree hands the filter the context it was given, so the hit list
+// rides behind the RTCIntersectContext it starts with.
+struct AllHitsContext {
+  RTCIntersectContext base;
+  EmbreeScene::RawHit* hits = nullptr;
+  int capacity = 0;
+  int count = 0;  // hits seen (more than capacity: the list overflowed)
+};
+
+// Records the hit and rejects it, so that the traversal goes on to the ray's end.
+void CollectEveryHit(const RTCFilterFunctionNArguments* args) {
+  CHECK_EQ(args->N, 1u) << "IntersectAll traces single rays";
+  auto* context =
+      reinterpret_cast<AllHitsContext*>(const_cast<RTCIntersectContext*>(args->context));
+  if (args->valid[0] == 0) return;
+  if (context->count < context->capacity) {
+    EmbreeScene::RawHit& h = context->hits[context->count];
+    h.t = RTCRayN_tfar(args->ray, 1, 0);
+    h.geometry = RTCHitN_geomID(args->hit, 1, 0);
+    h.triangle = RTCHitN_primID(args->hit, 1, 0);
+    h.u = RTCHitN_u(args->hit, 1, 0);
+    h.v = RTCHitN_v(args->hit, 1, 0);
+  }
+  ++context->count;
+  args->valid[0] = 0;
+}
+
 }  // namespace
 
 EmbreeScene::EmbreeScene(const Scene& scene) {
@@ -90,7 +139,7 @@ EmbreeScene::EmbreeScene(const Scene& scene) {
   rtcSetDeviceErrorFunction(device_, EmbreeErrorHandler, nullptr);
   scene_ = rtcNewScene(device_);
   rtcSetSceneBuildQuality(scene_, RTC_BUILD_QUALITY_MEDIUM);
-  rtcSetSceneFlags(scene_, RTC_SCENE_FLAG_ROBUST);
+  rtcSetSceneFlags(scene_, RTC_SCENE_FLAG_ROBUST | RTC_SCENE_FLAG_CONTEXT_FILTER_FUNCTION);
   geometries_.reserve(2 * scene.teeth.size() + scene.gums.size() + scene.diffuse.size());
   blend_shapes_.resize(scene.teeth.size());
   for (int i = 0; i < static_cast<int>(scene.teeth.size()); ++i) {
@@ -232,27 +281,30 @@ bool EmbreeScene::Intersect(const Eigen::Vector3d& origin, const Eigen::Vector3d
                             double t_max, SurfaceHit* hit) const {
   RTCIntersectContext context;
   rtcInitIntersectContext(&context);
-  RTCRayHit rh;
-  rh.ray.org_x = static_cast<float>(origin.x());
-  rh.ray.org_y = static_cast<float>(origin.y());
-  rh.ray.org_z = static_cast<float>(origin.z());
-  rh.ray.dir_x = static_cast<float>(dir.x());
-  rh.ray.dir_y = static_cast<float>(dir.y());
-  rh.ray.dir_z = static_cast<float>(dir.z());
-  rh.ray.tnear = static_cast<float>(t_min);
-  rh.ray.tfar = t_max >= std::numeric_limits<float>::max() ? std::numeric_limits<float>::infinity()
-                                                           : static_cast<float>(t_max);
-  rh.ray.time = 0.f;
-  rh.ray.mask = 0xFFFFFFFFu;
-  rh.ray.id = 0;
-  rh.ray.flags = 0;
-  rh.hit.geomID = RTC_INVALID_GEOMETRY_ID;
-  rh.hit.instID[0] = RTC_INVALID_GEOMETRY_ID;
+  RTCRayHit rh = MakeRayHit(origin, dir, t_min, t_max);
   rtcIntersect1(scene_, &context, &rh);
   if (rh.hit.geomID == RTC_INVALID_GEOMETRY_ID) return false;
+  RefineHit(origin, dir, RawHit{rh.ray.tfar, rh.hit.geomID, rh.hit.primID, rh.hit.u, rh.hit.v},
+            hit);
+  return true;
+}
 
-  const Geometry& g = geometries_[rh.hit.geomID];
-  const Eigen::Vector3i& tri = g.mesh->triangles[rh.hit.primID];
+int EmbreeScene::IntersectAll(const Eigen::Vector3d& origin, const Eigen::Vector3d& dir,
+                              double t_min, double t_max, RawHit* hits, int capacity) const {
+  AllHitsContext context;
+  rtcInitIntersectContext(&context.base);
+  context.base.filter = CollectEveryHit;
+  context.hits = hits;
+  context.capacity = capacity;
+  RTCRayHit rh = MakeRayHit(origin, dir, t_min, t_max);
+  rtcIntersect1(scene_, &context.base, &rh);
+  return context.count > capacity ? -1 : context.count;
+}
+
+void EmbreeScene::RefineHit(const Eigen::Vector3d& origin, const Eigen::Vector3d& dir,
+                            const RawHit& raw, SurfaceHit* hit) const {
+  const Geometry& g = geometries_[raw.geometry];
+  const Eigen::Vector3i& tri = g.mesh->triangles[raw.triangle];
   const Eigen::Vector3d& v0 = g.positions[tri[0]];
   const Eigen::Vector3d& v1 = g.positions[tri[1]];
   const Eigen::Vector3d& v2 = g.positions[tri[2]];
@@ -260,14 +312,13 @@ bool EmbreeScene::Intersect(const Eigen::Vector3d& origin, const Eigen::Vector3d
   // Re-intersect the hit triangle in double precision. A float hit on an edge may fall just
   // outside the triangle in double arithmetic: then intersect its plane, so that t stays a
   // smooth function of the vertices, and clamp the barycentrics.
-  const double slack = 1e-3 * (1.0 + rh.ray.tfar);
-  if (!IntersectRayTriangle(origin, dir, v0, v1, v2, rh.ray.tfar - slack, rh.ray.tfar + slack,
-                            &refined)) {
+  const double slack = 1e-3 * (1.0 + raw.t);
+  if (!IntersectRayTriangle(origin, dir, v0, v1, v2, raw.t - slack, raw.t + slack, &refined)) {
     if (!IntersectRayTrianglePlane(origin, dir, v0, v1, v2, &refined)) {
-      refined.t = rh.ray.tfar;
-      refined.b1 = rh.hit.u;
-      refined.b2 = rh.hit.v;
-      refined.b0 = 1.0 - rh.hit.u - rh.hit.v;
+      refined.t = raw.t;
+      refined.b1 = raw.u;
+      refined.b2 = raw.v;
+      refined.b0 = 1.0 - raw.u - raw.v;
     }
     refined.b0 = std::max(0.0, refined.b0);
     refined.b1 = std::max(0.0, refined.b1);
@@ -283,15 +334,14 @@ bool EmbreeScene::Intersect(const Eigen::Vector3d& origin, const Eigen::Vector3d
   hit->b[2] = refined.b2;
   hit->position = origin + hit->t * dir;
   hit->normal = TriangleNormal(v0, v1, v2).normalized();
-  hit->geometry = static_cast<int>(rh.hit.geomID);
-  hit->triangle = static_cast<int>(rh.hit.primID);
+  hit->geometry = static_cast<int>(raw.geometry);
+  hit->triangle = static_cast<int>(raw.triangle);
   if (g.mesh->has_uvs()) {
     hit->uv = hit->b[0] * g.mesh->uvs[tri[0]] + hit->b[1] * g.mesh->uvs[tri[1]] +
               hit->b[2] * g.mesh->uvs[tri[2]];
   } else {
     hit->uv.setZero();
   }
-  return true;
 }
 
 Eigen::Vector3d EmbreeScene::ShadingNormal(const SurfaceHit& hit) const {

@@ -65,6 +65,22 @@ class EmbreeScene {
   bool Intersect(const Eigen::Vector3d& origin, const Eigen::Vector3d& dir, double t_min,
                  double t_max, SurfaceHit* hit) const;
 
+  // Every surface crossing of origin + t dir, t in (t_min, t_max), from one traversal: the
+  // shadow rays' transmittance needs all of them, and one traversal that collects them costs
+  // less than one nearest-hit query per crossing. Unrefined, in Embree's order (not sorted).
+  // Returns the count, or -1 when there are more than `capacity` (then `hits` is incomplete).
+  // Thread-safe.
+  struct RawHit {
+    float t;
+    unsigned geometry, triangle;
+    float u, v;
+  };
+  int IntersectAll(const Eigen::Vector3d& origin, const Eigen::Vector3d& dir, double t_min,
+                   double t_max, RawHit* hits, int capacity) const;
+  // The hit of Intersect for `raw` on the ray origin + t dir: refined in double precision.
+  void RefineHit(const Eigen::Vector3d& origin, const Eigen::Vector3d& dir, const RawHit& raw,
+                 SurfaceHit* hit) const;
+
   // Closest point of tooth `tooth`'s dentin surface to p within `radius`. Thread-safe.
   // With `counts`, adds what the query did to it.
   bool ClosestDentinPoint(int tooth, const Eigen::Vector3d& p, double radius,

@@ -13,6 +13,7 @@
 #include <limits>
 #include <mutex>
 #include <thread>
+#include <tuple>
 
 #include "model/absorption_lookup.h"
 #include "model/constants.h"
@@ -30,6 +31,8 @@ constexpr double kInfinity = std::numeric_limits<double>::infinity();
 constexpr double kRayEpsilon = 1e-4;
 // Boundary events per path before it is abandoned (guards against broken meshes).
 constexpr int kMaxBoundaryEvents = 1024;
+// Crossings a shadow ray gathers from one traversal (a ray through the jaw crosses a few teeth).
+constexpr int kShadowHitCapacity = 32;
 // The sigmoid blend is cut off at |q| = 8 s (ARCHITECTURE.md §3).
 constexpr double kBlendCutoff = 8.0;
 constexpr int kTileSize = kRenderTileSize;
@@ -458,9 +461,42 @@ Rgb VolumePathTracer::ShadowTransmittance(const Eigen::Vector3d& p, const Eigen:
   double remaining = distance;
   int last_geometry = start_geometry, last_triangle = start_triangle;
   Region region = resolver_.Resolve(state);
+  // Every crossing from one traversal, nearest first (more than the buffer holds: one
+  // nearest-hit query per crossing, as NextHit does). The walk below skips what NextHit's
+  // restarts from each crossing skip: hits within kRayEpsilon of the last crossing, and a float
+  // re-hit of the triangle just crossed.
+  EmbreeScene::RawHit raw[kShadowHitCapacity];
+  ++*rays;
+  const int gathered = embree_.IntersectAll(p, dir, start_geometry >= 0 ? kRayEpsilon : 0.0,
+                                            distance, raw, kShadowHitCapacity);
+  if (gathered > 1) {
+    std::sort(raw, raw + gathered, [](const EmbreeScene::RawHit& a, const EmbreeScene::RawHit& b) {
+      return std::tie(a.t, a.geometry, a.triangle) < std::tie(b.t, b.geometry, b.triangle);
+    });
+  }
+  int next_raw = 0;
+  double crossed = 0;  // distance from p of the last crossing
+  auto next_hit = [&](SurfaceHit* hit) {
+    if (gathered < 0)
+      return NextHit(origin, dir, remaining, last_geometry, last_triangle, hit, rays);
+    while (next_raw < gathered) {
+      const EmbreeScene::RawHit& h = raw[next_raw++];
+      if (last_geometry >= 0 && h.t - crossed <= kRayEpsilon) continue;
+      if (static_cast<int>(h.geometry) == last_geometry &&
+          static_cast<int>(h.triangle) == last_triangle && h.t - crossed < 1e-2) {
+        continue;
+      }
+      embree_.RefineHit(p, dir, h, hit);
+      const double t = hit->t;
+      hit->t = t - crossed;
+      crossed = t;
+      return true;
+    }
+    return false;
+  };
   for (int event = 0; event < kMaxBoundaryEvents; ++event) {
     SurfaceHit hit;
-    const bool found = NextHit(origin, dir, remaining, last_geometry, last_triangle, &hit, rays);
+    const bool found = next_hit(&hit);
     const double segment = found ? hit.t : remaining;
     if (region.kind != RegionKind::kAir) {
       transmittance *= (-SigmaT(region) * segment).exp();

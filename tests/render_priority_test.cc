@@ -178,7 +178,15 @@ TEST(RenderPriorityTest, GumsInsideEnamelDoNotChangeShadowTransmittance) {
     const Rgb tb = b.ShadowTransmittance(s.p, s.dir, s.distance, MediumState(), &rays_b);
     // Segment lengths are summed in another order: equal to rounding, not bit for bit.
     for (int c = 0; c < 3; ++c) EXPECT_NEAR(ta[c], tb[c], 1e-12 * tb[c] + 1e-300);
-    if (rays_a > rays_b) ++through_gums;
+    std::vector<EmbreeScene::RawHit> hits(64);
+    const int n = a.embree().IntersectAll(s.p, s.dir, 0.0, s.distance, hits.data(), 64);
+    ASSERT_GE(n, 0);
+    for (int k = 0; k < n; ++k) {
+      if (a.embree().info(hits[k].geometry).kind == SurfaceKind::kGums) {
+        ++through_gums;
+        break;
+      }
+    }
   }
   EXPECT_GT(through_gums, 50) << "the segments must cross the gums mesh";
 }
