@@ -244,6 +244,7 @@ bool FitOptions::IsValid(std::string* error) const {
   need(hessian_spp >= 1, "hessian_spp >= 1", hessian_spp);
   need(hessian_ridge_sds >= 0, "hessian_ridge_sds >= 0", hessian_ridge_sds);
   need(hessian_hold_below_z >= 0, "hessian_hold_below_z >= 0", hessian_hold_below_z);
+  need(hessian_threshold_sds >= 0, "hessian_threshold_sds >= 0", hessian_threshold_sds);
   need(lr_scale_shape >= 0, "lr_scale_shape >= 0", lr_scale_shape);
   need(lr_scale_surface >= 0, "lr_scale_surface >= 0", lr_scale_surface);
   need(checkpoint_every >= 1, "checkpoint_every >= 1", checkpoint_every);
@@ -487,6 +488,19 @@ Eigen::MatrixXd FitSession::GaussNewtonMatrix(int stage, const std::vector<int>&
   // minimiser applies dx/du at each step (its chain hook, below).
   const int n = static_cast<int>(scalars.size());
   Eigen::MatrixXd h = estimate.information;
+  int thresholded = 0;
+  if (options_.hessian_threshold_sds > 0) {
+    for (int a = 0; a < n; ++a) {
+      for (int b = 0; b < n; ++b) {
+        if (a == b || h(a, b) == 0) continue;
+        const double sd = std::sqrt(std::max(estimate.element_null_variance(a, b), 0.0));
+        if (std::abs(h(a, b)) < options_.hessian_threshold_sds * sd) {
+          h(a, b) = 0;
+          thresholded += a < b;
+        }
+      }
+    }
+  }
   std::ostringstream z, held;
   z.precision(3);
   std::vector<int> hold;
@@ -508,6 +522,10 @@ Eigen::MatrixXd FitSession::GaussNewtonMatrix(int stage, const std::vector<int>&
             << " photos x 2 Jacobians at " << render.spp << " spp in "
             << std::chrono::duration<double>(std::chrono::steady_clock::now() - start).count()
             << " s; information z per scalar:" << z.str();
+  if (options_.hessian_threshold_sds > 0) {
+    LOG(INFO) << thresholded << " of " << n * (n - 1) / 2 << " off-diagonal element(s) within "
+              << options_.hessian_threshold_sds << " noise SD(s) of zero set to zero";
+  }
   if (!hold.empty()) {
     LOG(INFO) << hold.size() << " scalar(s) with z < " << options_.hessian_hold_below_z
               << " held:" << held.str();
@@ -535,6 +553,10 @@ bool FitSession::RunGaussNewtonStage(int stage, bool* interrupted, std::string* 
   minimizer.compute_information = [&] {
     evaluator_->SetUnconstrained(problem_->u().data());
     return GaussNewtonMatrix(stage, scalars);
+  };
+  // The cost is ½ Σ ρ_i: its gradient's noise covariance is a quarter of Σ ∂ρ_i/∂u's.
+  minimizer.gradient_covariance = [&] {
+    return Eigen::MatrixXd(0.25 * evaluator_->GradientNoiseCovariance(training_, scalars));
   };
   minimizer.chain = [&] {
     const std::vector<double>& u = problem_->u();
@@ -637,8 +659,15 @@ bool FitSession::RunGaussNewtonStage(int stage, bool* interrupted, std::string* 
     safeguards_.reestimates += it.reestimated;
     safeguards_.admissibility_shrinks += it.admissibility_halvings > 0;
     safeguards_.clamped_steps += it.clamped;
-    char step[128];
-    std::snprintf(step, sizeof(step), " step %.3f%s%s%s%s", it.step_norm,
+    char noisy[48] = "";
+    if (it.shrunk_directions > 0) {
+      LOG(INFO) << "Gauss-Newton iteration " << it.iteration << ": " << it.shrunk_directions
+                << " eigendirection(s) with a gradient at noise level, not moved";
+      std::snprintf(noisy, sizeof(noisy), " (%d direction(s) at noise level)",
+                    it.shrunk_directions);
+    }
+    char step[192];
+    std::snprintf(step, sizeof(step), " step %.3f%s%s%s%s%s", it.step_norm, noisy,
                   it.clamped ? " (limited)" : "",
                   it.admissibility_halvings > 0 ? " (shrunk: dentin)" : "",
                   it.no_step          ? " (rejected)"

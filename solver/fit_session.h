@@ -53,6 +53,12 @@ struct FitOptions {
   // for the stage: the photos do not tell them from the renders' noise, so a step could only move
   // them by noise. 0: off (every scalar moves).
   double hessian_hold_below_z = 0.0;
+  // Off-diagonal elements of the estimate within this many of their own noise SDs of zero
+  // (InformationEstimate::element_null_variance) are set to zero. A noisy coupling between a
+  // scalar the photos see strongly (an albedo) and one they barely see (an extinction under
+  // frontal lights) is scaled by the first's large Jacobian and divided by the second's small
+  // curvature: it turns the first's step into a large, random step of the second. 0: off.
+  double hessian_threshold_sds = 0.0;
   // Per-group multipliers of Adam's learning rate (enamel, dentin, shape, surface, gums,
   // diffuse), by the group of the parameter block.
   double lr_scale_shape = 0.5;

@@ -68,6 +68,33 @@ bool GaussNewtonMinimizer::RegularisedInverse(const Eigen::MatrixXd& h,
   return true;
 }
 
+bool GaussNewtonMinimizer::NoiseShrunkNewtonStep(const Eigen::MatrixXd& h, const Eigen::VectorXd& g,
+                                                 const Eigen::MatrixXd& gradient_covariance,
+                                                 double min_relative_eigenvalue,
+                                                 Eigen::VectorXd* step, int* zeroed) {
+  CHECK(g.size() == h.rows() && gradient_covariance.rows() == h.rows() &&
+        gradient_covariance.cols() == h.rows())
+      << "NoiseShrunkNewtonStep: h, g and the covariance must agree in size";
+  const Eigen::SelfAdjointEigenSolver<Eigen::MatrixXd> eig(0.5 * (h + h.transpose()));
+  if (eig.info() != Eigen::Success) return false;
+  const double largest = eig.eigenvalues().maxCoeff();
+  if (!(largest > 0) || !std::isfinite(largest)) return false;
+  const double floor = min_relative_eigenvalue * largest;
+  const Eigen::MatrixXd& v = eig.eigenvectors();
+  const Eigen::VectorXd p = v.transpose() * g;                                     // projections
+  const Eigen::VectorXd s = (v.transpose() * gradient_covariance * v).diagonal();  // their noise
+  Eigen::VectorXd shrunk(p.size());
+  *zeroed = 0;
+  for (Eigen::Index k = 0; k < p.size(); ++k) {
+    const double p2 = p[k] * p[k];
+    const double keep = p2 > 0 ? std::max(0.0, 1.0 - std::max(s[k], 0.0) / p2) : 0.0;
+    *zeroed += keep == 0;
+    shrunk[k] = keep * p[k] / std::max(eig.eigenvalues()[k], floor);
+  }
+  *step = -(v * shrunk);
+  return true;
+}
+
 MinimizerSummary GaussNewtonMinimizer::Minimize(GaussNewtonState* state) {
   MinimizerSummary summary;
   auto finish = [&](MinimizerTermination why) {
@@ -168,9 +195,24 @@ MinimizerSummary GaussNewtonMinimizer::Minimize(GaussNewtonState* state) {
       Eigen::VectorXd full = Eigen::VectorXd::Zero(n);
       if (!moving.empty()) {
         const Eigen::MatrixXd h = HessianInU(*state);
-        Eigen::MatrixXd h_inverse;
-        if (RegularisedInverse(h(moving, moving), options_.min_relative_eigenvalue, &h_inverse)) {
-          full(moving) = -options_.step_fraction * (h_inverse * g(moving));
+        // −H⁻¹ g over the moving scalars, its noisy eigendirections shrunk when asked.
+        Eigen::VectorXd newton;
+        bool scaled = false;
+        if (options_.shrink_noisy_directions && gradient_covariance) {
+          const Eigen::MatrixXd noise = gradient_covariance();
+          CHECK(noise.rows() == n && noise.cols() == n)
+              << "gradient_covariance: expected " << n << " x " << n;
+          scaled = NoiseShrunkNewtonStep(h(moving, moving), g(moving), noise(moving, moving),
+                                         options_.min_relative_eigenvalue, &newton,
+                                         &info.shrunk_directions);
+        } else {
+          Eigen::MatrixXd h_inverse;
+          scaled =
+              RegularisedInverse(h(moving, moving), options_.min_relative_eigenvalue, &h_inverse);
+          if (scaled) newton = -(h_inverse * g(moving));
+        }
+        if (scaled) {
+          full(moving) = options_.step_fraction * newton;
         } else {
           // No scale from the matrix: a steepest-descent step whose largest component is
           // step_fraction x max_step.
@@ -179,8 +221,9 @@ MinimizerSummary GaussNewtonMinimizer::Minimize(GaussNewtonState* state) {
             full(moving) = -options_.step_fraction * options_.max_step / largest * g(moving);
           }
           info.gradient_fallback = true;
-          LOG_FIRST_N(WARNING, 3) << "Gauss-Newton iteration " << t
-                       << ": the matrix estimate has no positive eigenvalue; steepest-descent step";
+          LOG_FIRST_N(WARNING, 3)
+              << "Gauss-Newton iteration " << t
+              << ": the matrix estimate has no positive eigenvalue; steepest-descent step";
         }
       }
       // Component by component: a variable that starts on a transform's flat tail (a clear
@@ -226,10 +269,9 @@ MinimizerSummary GaussNewtonMinimizer::Minimize(GaussNewtonState* state) {
         const bool evaluated = candidate_loss_change(&change, &se);
         info.loss_change = change;
         info.loss_change_se = se;
-        const bool accept =
-            evaluated && std::isfinite(change) &&
-            change <= std::max(options_.acceptance_sds * std::max(se, 0.0),
-                               options_.acceptance_relative * std::abs(cost));
+        const bool accept = evaluated && std::isfinite(change) &&
+                            change <= std::max(options_.acceptance_sds * std::max(se, 0.0),
+                                               options_.acceptance_relative * std::abs(cost));
         if (accept) {
           if (trial == 0) state->trust = std::min(1.0, 2 * state->trust);
           break;
@@ -258,7 +300,8 @@ MinimizerSummary GaussNewtonMinimizer::Minimize(GaussNewtonState* state) {
     if (summary.iterations++ == 0) summary.first_cost = info.cost;
     summary.last_cost = info.cost;
     summary.skipped += info.skipped;
-    if (after_step && !after_step(info, *state)) return finish(MinimizerTermination::kStoppedByCaller);
+    if (after_step && !after_step(info, *state))
+      return finish(MinimizerTermination::kStoppedByCaller);
   }
   ApplyAverage(*state);
   return finish(MinimizerTermination::kCompleted);

@@ -43,6 +43,15 @@ struct GaussNewtonOptions {
   // photos barely see move little instead of by the noise divided by almost nothing.
   double min_relative_eigenvalue = 1e-4;
   double average_tail = 0.5;  // as AdamOptions::average_tail
+  // With a gradient_covariance hook: each eigendirection k of the (regularised) matrix keeps the
+  // fraction max(0, 1 − s_k / p_k²) of its step, p_k the gradient's projection on it and s_k the
+  // variance of that projection's Monte Carlo noise (a positive-part James–Stein shrinkage):
+  // a direction whose gradient is no larger than its noise does not move, one whose gradient
+  // stands well above it moves as before. Without it, a direction the photos barely see (small
+  // eigenvalue) takes a step of noise over almost nothing, clipped at the physical limit: on the
+  // 14-tooth jaw, whose extinctions and dentin weights have gradients at noise level (|t| ≈ 1
+  // over four seeds), Gauss–Newton raised their errors 2.5x in one step (bench/RESULTS.md).
+  bool shrink_noisy_directions = false;
 
   // ---- Safeguards (issue 14). With a candidate_loss_change hook, a step is taken only when the
   // loss at the candidate, rendered with the current point's seeds (common random numbers),
@@ -76,7 +85,7 @@ struct GaussNewtonState {
   // there is no chain); empty: not yet estimated.
   std::vector<double> information;
   int averaged = 0;
-  std::vector<double> average;  // running mean of the active scalars' iterates
+  std::vector<double> average;         // running mean of the active scalars' iterates
   std::vector<double> information_at;  // the active scalars' u where A was estimated
   int estimated_iteration = 0;         // the step at which A was last estimated
   int estimates = 0;                   // A estimated this stage (1 + re-estimates)
@@ -96,12 +105,13 @@ struct GaussNewtonIteration {
   // step was a scaled steepest-descent step instead, as Ceres falls back rather than aborts.
   bool gradient_fallback = false;
   int admissibility_halvings = 0;  // times the step was halved to stay admissible
-  int rejections = 0;       // candidates the common-random-number test rejected at this step
-  bool no_step = false;     // every candidate rejected: the point did not move
-  double loss_change = 0;   // Δ cost of the taken (or last rejected) candidate, and its SE
+  int shrunk_directions = 0;  // eigendirections whose step shrinkage zeroed (gradient ≤ noise)
+  int rejections = 0;         // candidates the common-random-number test rejected at this step
+  bool no_step = false;       // every candidate rejected: the point did not move
+  double loss_change = 0;     // Δ cost of the taken (or last rejected) candidate, and its SE
   double loss_change_se = 0;
-  bool reverted = false;    // diverged: went back to the best monitored iterate first
-  bool reestimated = false; // A was estimated again before this step
+  bool reverted = false;     // diverged: went back to the best monitored iterate first
+  bool reestimated = false;  // A was estimated again before this step
 };
 
 class GaussNewtonMinimizer {
@@ -118,6 +128,9 @@ class GaussNewtonMinimizer {
   std::function<Eigen::MatrixXd()> compute_information;
   // D = dx/du of the active scalars at the current point (n_active); unset: x = u, D = 1.
   std::function<Eigen::VectorXd()> chain;
+  // After the cost and gradient are evaluated: the covariance of the gradient's Monte Carlo
+  // noise over the active scalars (n_active × n_active, in u); used by shrink_noisy_directions.
+  std::function<Eigen::MatrixXd()> gradient_covariance;
   // Whether the current values are admissible (the dentin inside the enamel); unset: always.
   // When a step ends outside, its components on the `constrained` active scalars (all when
   // empty) are halved, up to 12 times, and otherwise dropped; the other components stand.
@@ -148,6 +161,13 @@ class GaussNewtonMinimizer {
   // when h has no positive eigenvalue (no scale to floor against).
   static bool RegularisedInverse(const Eigen::MatrixXd& h, double min_relative_eigenvalue,
                                  Eigen::MatrixXd* inverse);
+  // −H⁻¹ g with H regularised as RegularisedInverse, each eigendirection's component shrunk by
+  // max(0, 1 − s_k / p_k²) (shrink_noisy_directions); *zeroed counts the directions shrunk to 0.
+  // False when h has no positive eigenvalue.
+  static bool NoiseShrunkNewtonStep(const Eigen::MatrixXd& h, const Eigen::VectorXd& g,
+                                    const Eigen::MatrixXd& gradient_covariance,
+                                    double min_relative_eigenvalue, Eigen::VectorXd* step,
+                                    int* zeroed);
 
  private:
   std::vector<double*> ActiveScalars() const;

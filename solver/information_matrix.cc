@@ -24,7 +24,8 @@ int NumChunks(const Camera& camera) {
 }
 
 // One chunk of one photo's terms of the estimate, flattened: information (n x n), null variance
-// (n), and with row weights (the photo's, 3 per pixel) the weighted matrix (n x n).
+// (n), the elements' null variance (n x n), and with row weights (the photo's, 3 per pixel) the
+// weighted matrix (n x n).
 std::vector<double> ChunkTerms(const VolumePathTracer& tracer, const ParameterLayout& layout,
                                int photo_index, int chunk, const std::vector<int>& parameters,
                                RenderOptions render, uint64_t seed,
@@ -80,8 +81,13 @@ std::vector<double> ChunkTerms(const VolumePathTracer& tracer, const ParameterLa
   const Eigen::MatrixXd information = 0.5 * (cross + cross.transpose());
   const Eigen::VectorXd null_variance =
       (j[0].array() * j[1].array()).square().colwise().sum().matrix().transpose();
+  const Eigen::MatrixXd squares =
+      j[0].array().square().matrix().transpose() * j[1].array().square().matrix();
+  const Eigen::MatrixXd element_null_variance = 0.5 * (squares + squares.transpose());
   std::vector<double> out(information.data(), information.data() + information.size());
   out.insert(out.end(), null_variance.data(), null_variance.data() + n);
+  out.insert(out.end(), element_null_variance.data(),
+             element_null_variance.data() + element_null_variance.size());
   if (row_weights) {
     CHECK_EQ(static_cast<Eigen::Index>(row_weights->size()), j[0].rows()) << "one weight per row";
     const Eigen::Map<const Eigen::VectorXd> wv(row_weights->data(), row_weights->size());
@@ -120,13 +126,18 @@ InformationEstimate EstimateInformation(const VolumePathTracer& tracer,
   InformationEstimate out;
   out.information = Eigen::MatrixXd::Zero(n, n);
   out.null_variance = Eigen::VectorXd::Zero(n);
+  out.element_null_variance = Eigen::MatrixXd::Zero(n, n);
   if (row_weights) out.weighted = Eigen::MatrixXd::Zero(n, n);
   const size_t nn = size_t(n) * n;
   for (const std::vector<double>& t : terms) {  // in item order, whatever the processes
-    CHECK_EQ(t.size(), nn + n + (row_weights ? nn : 0)) << "EstimateInformation: malformed terms";
+    CHECK_EQ(t.size(), 2 * nn + n + (row_weights ? nn : 0))
+        << "EstimateInformation: malformed terms";
     out.information += Eigen::Map<const Eigen::MatrixXd>(t.data(), n, n);
     out.null_variance += Eigen::Map<const Eigen::VectorXd>(t.data() + nn, n);
-    if (row_weights) out.weighted += Eigen::Map<const Eigen::MatrixXd>(t.data() + nn + n, n, n);
+    out.element_null_variance += Eigen::Map<const Eigen::MatrixXd>(t.data() + nn + n, n, n);
+    if (row_weights) {
+      out.weighted += Eigen::Map<const Eigen::MatrixXd>(t.data() + 2 * nn + n, n, n);
+    }
   }
   return out;
 }

@@ -22,6 +22,10 @@ struct InformationEstimate {
   // Per parameter, Σ_rows (J₁ J₂)²: the variance of information(i, i) were the column pure
   // noise (its z = information(i, i) / sqrt(null_variance(i)) says whether it is not).
   Eigen::VectorXd null_variance;
+  // The same for every element: ½ Σ_rows ((J₁ᵢ J₂ⱼ)² + (J₁ⱼ J₂ᵢ)²), the variance of
+  // information(i, j) were columns i and j unrelated noise (an upper bound for the symmetrised
+  // element); its diagonal is null_variance.
+  Eigen::MatrixXd element_null_variance;
   // With row weights w: ½ Σ_p (J₁ᵀ diag(w_p) J₂ + transpose), e.g. the sandwich's middle term.
   Eigen::MatrixXd weighted;
 };

@@ -332,6 +332,88 @@ TEST(GaussNewtonMinimizerTest, TailAverageHasTheVarianceOfTheNoiseOverTheTailLen
   }
 }
 
+TEST(GaussNewtonMinimizerTest, NoiseShrunkNewtonStepKeepsEachDirectionsSignalFraction) {
+  // Eigenvalues 4, 1, 0.25 in a rotated basis; the gradient's projections 2, 1, 0.1 and their
+  // noise variances 1 (kept 1 − 1/4), 0 (kept whole) and 0.04 (4 x 0.1²: not kept).
+  const Eigen::Matrix3d q = Eigen::AngleAxisd(0.4, Eigen::Vector3d(3, -1, 2).normalized()).matrix();
+  const Eigen::Matrix3d h = q * Eigen::Vector3d(4, 1, 0.25).asDiagonal() * q.transpose();
+  const Eigen::Vector3d p(2, 1, 0.1);
+  const Eigen::Vector3d g = q * p;
+  const Eigen::Matrix3d noise = q * Eigen::Vector3d(1, 0, 0.04).asDiagonal() * q.transpose();
+  Eigen::VectorXd step;
+  int zeroed = -1;
+  ASSERT_TRUE(GaussNewtonMinimizer::NoiseShrunkNewtonStep(h, g, noise, 1e-4, &step, &zeroed));
+  const Eigen::Vector3d expected = -(q * Eigen::Vector3d(0.75 * 2 / 4.0, 1 / 1.0, 0.0));
+  EXPECT_LT((step - expected).cwiseAbs().maxCoeff(), 1e-12);
+  EXPECT_EQ(zeroed, 1);
+  // Without noise: the plain regularised Newton step −H⁻¹ g.
+  Eigen::MatrixXd inverse;
+  ASSERT_TRUE(GaussNewtonMinimizer::RegularisedInverse(h, 1e-4, &inverse));
+  ASSERT_TRUE(GaussNewtonMinimizer::NoiseShrunkNewtonStep(h, g, Eigen::Matrix3d::Zero(), 1e-4,
+                                                          &step, &zeroed));
+  EXPECT_LT((step + inverse * g).cwiseAbs().maxCoeff(), 1e-12);
+  EXPECT_EQ(zeroed, 0);
+  EXPECT_FALSE(GaussNewtonMinimizer::NoiseShrunkNewtonStep(-h, g, noise, 1e-4, &step, &zeroed));
+}
+
+// The jaw's failure in miniature: a scalar the loss barely sees (weight 1e-3) whose gradient is
+// all noise sits at its optimum. The floored matrix (0.1, 100x its information) turns the noise
+// into steps of SD 0.1, a random walk; with the gradient's noise covariance each step is shrunk
+// by max(0, 1 − 1/z²), z ~ N(0, 1), which leaves sqrt(E[(z − 1/z)², |z| > 1]) = 0.577 of its RMS
+// (the positive-part James–Stein factor for one draw), while the scalars the loss sees converge
+// as before.
+TEST(GaussNewtonMinimizerTest, ShrinkingNoisyDirectionsDampsTheWalkOfAnUnseenScalar) {
+  const std::vector<double> sigma = {0.05, 0.05, 20.0};  // noise of x − a per scalar
+  const int kRuns = 400;
+  auto run = [&](bool shrink, double* unseen_rms, double* seen_error) {
+    double sum2 = 0, seen = 0;
+    for (int r = 0; r < kRuns; ++r) {
+      NoisyQuadratic q;
+      q.w = {1.0, 4.0, 1e-3};
+      q.x = {1.5, 0.0, q.a[2]};
+      ceres::Problem problem;
+      const std::vector<ceres::ResidualBlockId> residuals = {
+          problem.AddResidualBlock(new NoisyQuadraticCost(q.a, q.w, &q.e), nullptr, q.x.data())};
+      GaussNewtonOptions options;
+      options.max_iterations = 30;
+      options.average_tail = 0;  // the last iterate: the steps' own scatter
+      options.reestimate_distance = 0;
+      options.shrink_noisy_directions = shrink;
+      GaussNewtonMinimizer gn(&problem, {q.x.data()}, residuals, {true, true, true}, options);
+      gn.compute_information = [] {
+        return Eigen::Vector3d(1.0, 4.0, 0.1).asDiagonal().toDenseMatrix();
+      };
+      gn.gradient_covariance = [&] {  // the cost's gradient is w (x − a − e): noise w σ
+        Eigen::Vector3d v;
+        for (int i = 0; i < 3; ++i) v[i] = q.w[i] * q.w[i] * sigma[i] * sigma[i];
+        return v.asDiagonal().toDenseMatrix();
+      };
+      gn.before_evaluation = [&](int t) {
+        for (int i = 0; i < 3; ++i) q.e[i] = sigma[i] * Normal(1000 + r, t, i);
+      };
+      GaussNewtonState state;
+      gn.Minimize(&state);
+      sum2 += (q.x[2] - q.a[2]) * (q.x[2] - q.a[2]);
+      seen = std::max({seen, std::abs(q.x[0] - q.a[0]), std::abs(q.x[1] - q.a[1])});
+    }
+    *unseen_rms = std::sqrt(sum2 / kRuns);
+    *seen_error = seen;
+  };
+  double plain_rms = 0, plain_seen = 0, shrunk_rms = 0, shrunk_seen = 0;
+  run(false, &plain_rms, &plain_seen);
+  run(true, &shrunk_rms, &shrunk_seen);
+  // Plain: x − a is AR(1), φ = 1 − 0.5 x 1e-3 / 0.1, innovations 0.5 x 1e-3 x 20 / 0.1 = 0.1;
+  // after 30 steps from 0 its variance is 0.01 (1 − φ⁶⁰) / (1 − φ²) = 0.2603 (RMS 0.510).
+  // 400 runs: the RMS's relative SE is 1/sqrt(800) = 3.5 %.
+  EXPECT_NEAR(plain_rms, 0.510, 0.15 * 0.510);
+  std::printf("unseen scalar RMS: plain %.4f, shrunk %.4f\n", plain_rms, shrunk_rms);
+  EXPECT_NEAR(shrunk_rms / plain_rms, 0.577, 0.15)
+      << "plain " << plain_rms << ", shrunk " << shrunk_rms;
+  // The seen scalars: from 1.0 away to the noise's scatter (stationary SD σ/sqrt(3) = 0.029).
+  EXPECT_LT(plain_seen, 0.2);
+  EXPECT_LT(shrunk_seen, 0.2);
+}
+
 TEST(GaussNewtonMinimizerTest, ResumingFromAStateContinuesBitForBit) {
   GaussNewtonOptions options;
   options.max_iterations = 60;
@@ -680,10 +762,10 @@ TEST(DivergenceMonitorTest, RevertsWhenTheLossesSinceTheBestAverageBeyondTheMarg
     return ObserveMonitoredLoss(options, loss, 0.0, {at}, &state);
   };
   EXPECT_FALSE(observe(1.0, 0));
-  EXPECT_FALSE(observe(0.9, 1));   // new best
+  EXPECT_FALSE(observe(0.9, 1));  // new best
   EXPECT_FALSE(observe(0.91, 2));
-  EXPECT_FALSE(observe(0.95, 3));  // two since the best
-  EXPECT_FALSE(observe(0.8, 4));   // a new best starts the count again
+  EXPECT_FALSE(observe(0.95, 3));          // two since the best
+  EXPECT_FALSE(observe(0.8, 4));           // a new best starts the count again
   EXPECT_FALSE(observe(std::nan(""), 5));  // not evaluated: ignored
   EXPECT_FALSE(observe(0.801, 6));
   EXPECT_FALSE(observe(0.802, 7));

@@ -6,6 +6,7 @@
 #include <cmath>
 #include <cstring>
 
+#include "model/parameter_transforms.h"
 #include "render/path_sampler.h"
 #include "solver/distributed.h"
 
@@ -179,6 +180,7 @@ std::vector<PhotoEvaluation> SceneEvaluator::EvaluateChunks(int index,
       for (const auto& [index_in_layout, value] : tile_gradients[t]) {
         physical[index_in_layout] += value;
       }
+      if (!tile_gradients[t].empty()) out[i].tile_gradients.push_back(tile_gradients[t]);
     }
     out[i].gradient_physical = std::move(physical);
   }
@@ -222,6 +224,8 @@ PhotoEvaluation SceneEvaluator::CombineChunks(int index, std::vector<PhotoEvalua
     for (size_t i = 0; i < e.gradient_physical.size(); ++i) {
       out.gradient_physical[i] += e.gradient_physical[i];
     }
+    out.tile_gradients.insert(out.tile_gradients.end(), e.tile_gradients.begin(),
+                              e.tile_gradients.end());
     AddStats(e.image_stats, &out.image_stats);
     AddStats(e.gradient_stats, &out.gradient_stats);
   }
@@ -261,7 +265,8 @@ RenderStats UnpackStats(const double* v) {
 }
 
 // One photo's evaluation as doubles: ρ_i, the batch losses, both passes' stats, then the
-// physical gradient and the render when present (each after its length). ∂ρ_i/∂u is not sent:
+// physical gradient, its tiles' terms (the number of tiles, then each tile's length and
+// (index, value) pairs) and the render when present (each after its length). ∂ρ_i/∂u is not sent:
 // the receiver derives it from the physical gradient exactly as the sender did.
 std::vector<double> Pack(const PhotoEvaluation& e) {
   std::vector<double> out;
@@ -271,6 +276,11 @@ std::vector<double> Pack(const PhotoEvaluation& e) {
   PackStats(e.gradient_stats, &out);
   out.push_back(static_cast<double>(e.gradient_physical.size()));
   out.insert(out.end(), e.gradient_physical.begin(), e.gradient_physical.end());
+  out.push_back(static_cast<double>(e.tile_gradients.size()));
+  for (const auto& tile : e.tile_gradients) {
+    out.push_back(static_cast<double>(tile.size()));
+    for (const auto& [index, value] : tile) out.insert(out.end(), {double(index), value});
+  }
   out.push_back(static_cast<double>(e.rendered.size()));
   for (const Rgb& c : e.rendered) out.insert(out.end(), {c[0], c[1], c[2]});
   return out;
@@ -287,6 +297,15 @@ PhotoEvaluation Unpack(const std::vector<double>& v) {
   const size_t gradient = static_cast<size_t>(v[at++]);
   e.gradient_physical.assign(v.begin() + at, v.begin() + at + gradient);
   at += gradient;
+  e.tile_gradients.resize(static_cast<size_t>(v[at++]));
+  for (auto& tile : e.tile_gradients) {
+    tile.resize(static_cast<size_t>(v[at++]));
+    for (auto& [index, value] : tile) {
+      index = static_cast<int>(v[at]);
+      value = v[at + 1];
+      at += 2;
+    }
+  }
   const size_t pixels = static_cast<size_t>(v[at++]);
   e.rendered.resize(pixels);
   for (size_t p = 0; p < pixels; ++p, at += 3) e.rendered[p] = Rgb(v[at], v[at + 1], v[at + 2]);
@@ -295,6 +314,31 @@ PhotoEvaluation Unpack(const std::vector<double>& v) {
 }
 
 }  // namespace
+
+Eigen::MatrixXd SceneEvaluator::GradientNoiseCovariance(const std::vector<int>& photos,
+                                                        const std::vector<int>& parameters) const {
+  const int n = static_cast<int>(parameters.size());
+  std::vector<int> column(layout_.size(), -1);  // layout index -> its place in `parameters`
+  for (int a = 0; a < n; ++a) column[parameters[a]] = a;
+  Eigen::MatrixXd covariance = Eigen::MatrixXd::Zero(n, n);
+  Eigen::VectorXd g(n);
+  std::vector<int> touched;
+  for (const PhotoEvaluation& e : EvaluatePhotos(photos, true)) {
+    for (const auto& tile : e.tile_gradients) {
+      touched.clear();
+      for (const auto& [index, value] : tile) {
+        const int a = column[index];
+        if (a < 0) continue;
+        g[a] = value * PhysicalDerivative(layout_.kind(index), u_[index]);
+        touched.push_back(a);
+      }
+      for (int a : touched) {
+        for (int b : touched) covariance(a, b) += g[a] * g[b];
+      }
+    }
+  }
+  return covariance;
+}
 
 std::vector<PhotoEvaluation> SceneEvaluator::EvaluatePhotos(const std::vector<int>& photos,
                                                             bool gradient, bool keep_render) const {

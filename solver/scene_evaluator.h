@@ -5,6 +5,7 @@
 #ifndef IVORY_SOLVER_SCENE_EVALUATOR_H_
 #define IVORY_SOLVER_SCENE_EVALUATOR_H_
 
+#include <Eigen/Core>
 #include <array>
 #include <map>
 #include <memory>
@@ -53,7 +54,11 @@ struct PhotoEvaluation {
   std::array<double, kLossBatches> batch_loss{};  // ρ_i's terms by batch (they sum to ρ_i)
   std::vector<double> gradient_u;                 // ∂ρ_i/∂u when requested
   std::vector<double> gradient_physical;          // ∂ρ_i/∂x (physical values) when requested
-  std::vector<Rgb> rendered;                      // C^A, when requested
+  // With the gradient: its terms render tile by tile (physical; (index, value) lists, tiles
+  // without a term left out). They sum to gradient_physical and are independent Monte Carlo
+  // estimates: their spread is the gradient's noise (SceneEvaluator::GradientNoiseCovariance).
+  VolumePathTracer::TileGradients tile_gradients;
+  std::vector<Rgb> rendered;  // C^A, when requested
   RenderStats image_stats, gradient_stats;
 };
 
@@ -98,6 +103,15 @@ class SceneEvaluator {
   // calls after PrepareForEvaluation), and photos already stored are not rendered again.
   std::vector<PhotoEvaluation> EvaluatePhotos(const std::vector<int>& photos, bool gradient,
                                               bool keep_render = false) const;
+
+  // The covariance of the Monte Carlo noise of Σ_i ∂ρ_i/∂u over `photos`, restricted to
+  // `parameters` (layout indices), from their gradient evaluations at the current point (stored
+  // ones reused): Σ_tiles g_t g_tᵀ over every photo's render tiles, g_t a tile's term in u. The
+  // tiles' terms are independent, so this is unbiased where the gradient's expectation is zero
+  // tile by tile and too large by the tiles' signal Σ E[g_t] E[g_t]ᵀ elsewhere: a test of
+  // "is this gradient noise" that errs toward yes where few tiles carry the signal.
+  Eigen::MatrixXd GradientNoiseCovariance(const std::vector<int>& photos,
+                                          const std::vector<int>& parameters) const;
 
   // Collective, as EvaluatePhotos: the loss of `photos` at the current parameters without the
   // render's own variance, by batch (pixel p in batch p mod kLossBatches; the batches sum to

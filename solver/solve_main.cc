@@ -100,6 +100,15 @@ DEFINE_double(gn_hold_below_z, 0,
               "gauss_newton: hold the scalars whose information z in the matrix estimate (its "
               "diagonal over its own noise SD, logged) is below this: the photos do not tell "
               "them from the renders' noise. 0: off.");
+DEFINE_double(gn_matrix_threshold_sds, 0,
+              "gauss_newton: set to zero the off-diagonal elements of the matrix estimate within "
+              "this many of their own noise SDs of zero (a noisy coupling to a scalar the photos "
+              "barely see turns another scalar's step into a large random one). 0: off.");
+DEFINE_bool(gn_shrink_noisy_directions, false,
+            "gauss_newton: shrink each eigendirection of the step by its gradient's "
+            "signal-to-noise, max(0, 1 - noise variance / projection^2), the noise from the "
+            "spread of the gradient's render tiles: a direction whose gradient is at noise level "
+            "(the extinctions under frontal lights) does not move.");
 DEFINE_int32(hessian_spp, 64,
              "gauss_newton: samples per pixel of each of the two Jacobian renders per training "
              "photo that estimate the Gauss-Newton matrix at the start of each stage.");
@@ -396,6 +405,8 @@ int Main() {
       {!(FLAGS_gn_step > 0 && FLAGS_gn_step <= 1), "0 < --gn_step <= 1", FLAGS_gn_step},
       {!(FLAGS_gn_max_step > 0), "--gn_max_step > 0", FLAGS_gn_max_step},
       {!(FLAGS_gn_hold_below_z >= 0), "--gn_hold_below_z >= 0", FLAGS_gn_hold_below_z},
+      {!(FLAGS_gn_matrix_threshold_sds >= 0), "--gn_matrix_threshold_sds >= 0",
+       FLAGS_gn_matrix_threshold_sds},
       {FLAGS_hessian_spp < 1, "--hessian_spp >= 1", double(FLAGS_hessian_spp)},
       {!(FLAGS_max_sigma_t_change > 0), "--max_sigma_t_change > 0", FLAGS_max_sigma_t_change},
       {!(FLAGS_max_one_minus_albedo_change > 0), "--max_one_minus_albedo_change > 0",
@@ -476,8 +487,10 @@ int Main() {
   fopts.gauss_newton.step_fraction = FLAGS_gn_step;
   fopts.gauss_newton.max_step = FLAGS_gn_max_step;
   fopts.gauss_newton.average_tail = FLAGS_average_tail;
+  fopts.gauss_newton.shrink_noisy_directions = FLAGS_gn_shrink_noisy_directions;
   fopts.hessian_spp = FLAGS_hessian_spp;
   fopts.hessian_hold_below_z = FLAGS_gn_hold_below_z;
+  fopts.hessian_threshold_sds = FLAGS_gn_matrix_threshold_sds;
   fopts.step_test = FLAGS_gn_step_test;
   fopts.step_test_variance_free = FLAGS_gn_step_test_variance_free;
   fopts.step_limits.sigma_t_relative = FLAGS_max_sigma_t_change;

@@ -5,6 +5,7 @@
 // without the render's variance that Gauss–Newton's step test can use.
 #include <gtest/gtest.h>
 
+#include <Eigen/Dense>
 #include <cmath>
 #include <cstring>
 #include <vector>
@@ -43,6 +44,21 @@ SceneEvaluatorOptions Options() {
   o.render.seed = 5;
   o.render.threads = 2;
   return o;
+}
+
+// The scene's photos become its own renders at `spp` (seed `seed`): a reference whose only
+// difference from the scene's expected images is that render's noise.
+void SetPhotosToRendersOfTheScene(int spp, uint64_t seed, Scene* scene) {
+  SceneEvaluatorOptions reference = Options();
+  reference.render.spp = spp;
+  reference.render.seed = seed;
+  const SceneEvaluator high(*scene, reference);
+  for (int i = 0; i < static_cast<int>(scene->images.size()); ++i) {
+    const std::vector<Rgb> c = high.EvaluatePhoto(i, false, true).rendered;
+    for (size_t p = 0; p < c.size(); ++p) {
+      for (int k = 0; k < 3; ++k) scene->images[i].image.pixels[3 * p + k] = float(c[p][k]);
+    }
+  }
 }
 
 bool SameBits(double a, double b) { return std::memcmp(&a, &b, sizeof(double)) == 0; }
@@ -211,6 +227,20 @@ TEST(DistributedEvaluationTest, InformationOfALargePhotoByChunks) {
   EXPECT_LT((chunked.information - information).norm(), 1e-12 * information.norm());
   EXPECT_LT((chunked.weighted - weighted).norm(), 1e-12 * weighted.norm());
   EXPECT_LT((chunked.null_variance - null_variance).norm(), 1e-12 * null_variance.norm());
+  // Every element's: ½ Σ_rows ((J₁ᵢ J₂ⱼ)² + (J₁ⱼ J₂ᵢ)²), row by row; its diagonal null_variance.
+  Eigen::MatrixXd element(6, 6);
+  for (int a = 0; a < 6; ++a) {
+    for (int b = 0; b < 6; ++b) {
+      double sum = 0;
+      for (Eigen::Index r = 0; r < j[0].rows(); ++r) {
+        sum += 0.5 * (std::pow(j[0](r, a) * j[1](r, b), 2) + std::pow(j[0](r, b) * j[1](r, a), 2));
+      }
+      element(a, b) = sum;
+    }
+  }
+  EXPECT_LT((chunked.element_null_variance - element).norm(), 1e-12 * element.norm());
+  EXPECT_LT((chunked.element_null_variance.diagonal() - null_variance).norm(),
+            1e-12 * null_variance.norm());
 }
 
 // SceneEvaluator::VarianceFreeBatchLoss is (1/M) Σ (C₁ − K)(C₂ − K) of two independent half-spp
@@ -223,18 +253,7 @@ TEST(DistributedEvaluationTest, InformationOfALargePhotoByChunks) {
 // independence (the halves sharing a seed would give 2 V₈).
 TEST(VarianceFreeLossTest, HasTheSquaredBiasAloneAsItsExpectation) {
   Scene scene = TwoPhotoScene();
-  {
-    SceneEvaluatorOptions reference = Options();
-    reference.render.spp = 512;
-    reference.render.seed = 99;
-    const SceneEvaluator high(scene, reference);
-    for (int i = 0; i < 2; ++i) {
-      const std::vector<Rgb> c = high.EvaluatePhoto(i, false, true).rendered;
-      for (size_t p = 0; p < c.size(); ++p) {
-        for (int k = 0; k < 3; ++k) scene.images[i].image.pixels[3 * p + k] = float(c[p][k]);
-      }
-    }
-  }
+  SetPhotosToRendersOfTheScene(512, 99, &scene);
   Photo& masked = scene.images[1];
   masked.mask = Image(masked.image.width, masked.image.height, 1);
   for (size_t p = 0; p < masked.mask.pixels.size(); ++p) {
@@ -317,6 +336,63 @@ TEST(VarianceFreeLossTest, HasTheSquaredBiasAloneAsItsExpectation) {
   EXPECT_NEAR(mean_difference, variance,
               3 * std::sqrt(se_difference * se_difference + se_variance * se_variance));
   EXPECT_GT(mean_plain, mean_free + 10 * se_difference);
+}
+
+// Gauss–Newton's noise shrinkage reads the gradient's Monte Carlo covariance from the spread of
+// its render tiles' terms (SceneEvaluator::GradientNoiseCovariance). The terms sum to the
+// gradient; with photos rendered from the scene itself the expected gradient is zero tile by
+// tile (the image and gradient passes are independent), and then the covariance's diagonal is
+// unbiased for the variance of the gradient over seeds; away from it, it is larger.
+TEST(GradientNoiseCovarianceTest, IsTheGradientsVarianceOverSeedsWhereItsExpectationIsZero) {
+  Scene scene = TwoPhotoScene();
+  scene.teeth[0].dentin_modes = testing::StretchModes(scene.teeth[0].dentin_mesh, 0.3);
+  SetPhotosToRendersOfTheScene(1024, 77, &scene);
+  SceneEvaluatorOptions options = Options();
+  options.render.spp = 4;
+  options.chunk_tiles = 4;  // 3 chunks per photo: their tiles travel and add up too
+  SceneEvaluator evaluator(scene, options);
+  const ParameterLayout& layout = evaluator.layout();
+  // The first tooth's enamel and dentin extinction and albedo (red) and its dentin weights.
+  const std::vector<int> parameters = {layout.ToothMedium(0, false, MediumParameter::kSigmaT),
+                                       layout.ToothMedium(0, false, MediumParameter::kAlbedo),
+                                       layout.ToothMedium(0, true, MediumParameter::kSigmaT),
+                                       layout.ToothMedium(0, true, MediumParameter::kAlbedo),
+                                       layout.ToothDentinWeights(0),
+                                       layout.ToothDentinWeights(0) + 1};
+  const int n = static_cast<int>(parameters.size());
+  constexpr int kSeeds = 48;
+  std::vector<double> sum(n, 0.0), sum2(n, 0.0), diagonal(n, 0.0);
+  for (int s = 0; s < kSeeds; ++s) {
+    evaluator.set_seed(500 + s);
+    const std::vector<PhotoEvaluation> e = evaluator.EvaluatePhotos({0, 1}, true);
+    const Eigen::MatrixXd c = evaluator.GradientNoiseCovariance({0, 1}, parameters);
+    for (int a = 0; a < n; ++a) {
+      double g = 0;
+      for (const PhotoEvaluation& photo : e) {
+        g += photo.gradient_u[parameters[a]];
+        double tiles = 0;  // the photo's tile terms add up to its gradient
+        for (const auto& tile : photo.tile_gradients) {
+          for (const auto& [index, value] : tile) tiles += index == parameters[a] ? value : 0.0;
+        }
+        EXPECT_NEAR(tiles, photo.gradient_physical[parameters[a]], 1e-12 * (1 + std::abs(tiles)));
+      }
+      sum[a] += g;
+      sum2[a] += g * g;
+      diagonal[a] += c(a, a) / kSeeds;
+    }
+    const Eigen::SelfAdjointEigenSolver<Eigen::MatrixXd> eig(c);
+    EXPECT_GE(eig.eigenvalues().minCoeff(), -1e-12 * eig.eigenvalues().maxCoeff());
+  }
+  // A sample variance of 48 draws has a relative SE of sqrt(2/47) = 21 %; the tiles' mean, of
+  // hundreds of terms, far less. 3 SE either way.
+  for (int a = 0; a < n; ++a) {
+    const double mean = sum[a] / kSeeds;
+    const double variance = (sum2[a] - kSeeds * mean * mean) / (kSeeds - 1);
+    std::printf("%s: over seeds %.4g, from the tiles %.4g\n", layout.name(parameters[a]).c_str(),
+                variance, diagonal[a]);
+    ASSERT_GT(variance, 0) << layout.name(parameters[a]);
+    EXPECT_NEAR(diagonal[a] / variance, 1.0, 0.62) << layout.name(parameters[a]);
+  }
 }
 
 }  // namespace
