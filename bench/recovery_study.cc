@@ -38,6 +38,7 @@
 #include "data/scene_parameters.h"
 #include "data/synthetic_capture.h"
 #include "model/parameter_layout.h"
+#include "solver/fit_report.h"
 #include "solver/grid_search_init.h"
 #include "solver/parameter_covariance.h"
 #include "solver/photo_problem.h"
@@ -195,6 +196,36 @@ int EvaluateRuns(const std::string& command, const StudyConfig& cfg, const std::
     LOG(INFO) << runs[i] << ": held-out / fitted, vs truth render "
               << FormatModelRatio(rows.back().second);
   }
+  // Parameter errors against the truth, over the scalars each run moved from the capture's
+  // start (the evaluation does not know the run's --fit; a held group keeps its start value).
+  const std::vector<double> initial = PackParameters(c.scene, layout);
+  std::ostringstream params;
+  params << "\nParameter errors against truth.json, median per group over the scalars the run "
+            "moved from scene.json's start (relative; dentin weights absolute); dentin surface "
+            "distance: mean over the dentin vertices of the distance between the run's and the "
+            "truth's blend shapes, in mm, and as a fraction of the start's.\n\n"
+            "| run | enamel σt | enamel α | dentin σt | dentin α | surface absorption | "
+            "dentin weights | dentin surface distance, mm |\n|---|---|---|---|---|---|---|---|\n";
+  const double start_distance = DentinSurfaceDistance(c.scene, layout, initial, c.truth_physical);
+  for (size_t i = 0; i < runs.size(); ++i) {
+    std::vector<bool> moved(layout.size());
+    for (size_t k = 0; k < moved.size(); ++k) moved[k] = values[i][k] != initial[k];
+    const auto start_error = MedianRelativeErrorByGroup(layout, initial, c.truth_physical, moved);
+    const auto error = MedianRelativeErrorByGroup(layout, values[i], c.truth_physical, moved);
+    params << "| " << runs[i] << " |";
+    for (const char* g : {"enamel.sigma_t", "enamel.albedo", "dentin.sigma_t", "dentin.albedo",
+                          "surface.absorption", "dentin_weights"}) {
+      const auto a = start_error.find(g), b = error.find(g);
+      if (b == error.end()) {
+        params << " - |";
+      } else {
+        params << " " << Fmt("%.3f", a->second) << " -> " << Fmt("%.3f", b->second) << " |";
+      }
+    }
+    const double d = DentinSurfaceDistance(c.scene, layout, values[i], c.truth_physical);
+    params << " " << Fmt("%.4f", start_distance) << " -> " << Fmt("%.4f", d) << " ("
+           << Fmt("%.2f", d / start_distance) << "x) |\n";
+  }
   std::ostringstream md;
   md << "# Image errors of finished runs\n\nWritten by `recovery_study` on " << Now() << ":\n\n    "
      << command << "\n\nCapture `" << FLAGS_capture << "`: " << c.training.size()
@@ -207,7 +238,7 @@ int EvaluateRuns(const std::string& command, const StudyConfig& cfg, const std::
         "RESULTS.md's image-error tables: the last three take the photos' and the renders' "
         "noise out (the error the parameters cause; 'floor': two standard errors of that "
         "estimate).\n\n"
-     << ImageErrorTable(rows) << "\nWall time: "
+     << ImageErrorTable(rows) << params.str() << "\nWall time: "
      << Fmt("%.1f", std::chrono::duration<double>(std::chrono::steady_clock::now() - start).count())
      << " s.\n";
   if (!MakeDirectories(out, &error) || !WriteFileAtomic(out + "/EVALUATION.md", md.str(), &error)) {

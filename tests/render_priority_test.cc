@@ -255,6 +255,49 @@ TEST(RenderPriorityTest, ShadowTransmittanceThroughOverlapMatchesReference) {
   EXPECT_EQ(overlap, 100);
 }
 
+// A shadow ray with more crossings than one traversal gathers (the tracer's buffer holds 32)
+// falls back to one nearest-hit query per crossing: ten teeth in a row give it 40 crossings, and
+// its transmittance must still be the reference's, as it is for rays that fit the buffer.
+TEST(RenderPriorityTest, ShadowTransmittanceBeyondOneTraversalsCrossingsMatchesReference) {
+  Scene scene;
+  for (int i = 0; i < 10; ++i) {
+    Tooth t = MakeSphereTooth(2, 1, MakeMedium(Rgb(0.1, 0.2, 0.3), Rgb::Zero()),
+                              MakeMedium(Rgb(0.25, 0.15, 0.1), Rgb::Zero()), 2);
+    t.name = "t" + std::to_string(i);
+    for (auto* mesh : {&t.enamel_mesh, &t.dentin_mesh}) {
+      for (Eigen::Vector3d& p : mesh->positions) p.x() += 4.5 * i;
+    }
+    scene.teeth.push_back(t);
+  }
+  const VolumePathTracer tracer(scene);
+  const ReferenceScene ref(scene);
+  int overflowed = 0, fitted = 0;
+  for (int i = 0; i < 40; ++i) {
+    // Along the row, slightly off its axis, from before the first tooth to past the last; every
+    // fourth ray stops inside the sixth tooth (fewer crossings: the gathered path).
+    const Eigen::Vector3d p(-5, 0.3 * std::sin(1.3 * i), 0.3 * std::cos(0.7 * i));
+    const Eigen::Vector3d dir = Eigen::Vector3d(1, 0.002 * std::sin(2.1 * i), 0).normalized();
+    const double distance = i % 4 == 0 ? 26.0 : 50.0;
+    std::vector<EmbreeScene::RawHit> hits(32);
+    const int gathered = tracer.embree().IntersectAll(p, dir, 0.0, distance, hits.data(), 32);
+    overflowed += gathered < 0;
+    fitted += gathered >= 0;
+    uint64_t rays = 0;
+    const Rgb t = tracer.ShadowTransmittance(p, dir, distance, MediumState(), &rays);
+    const Rgb expected = ref.Transmittance(p, dir, distance, ref.EmptyState());
+    for (int c = 0; c < 3; ++c) {
+      EXPECT_NEAR(t[c], expected[c], 1e-9 * expected[c] + 1e-300) << "ray " << i;
+      EXPECT_LT(expected[c], 0.5) << "ray " << i << ": it must cross the teeth";
+    }
+    // The fallback costs a query per crossing: one traversal, then 41 nearest-hit queries.
+    if (gathered < 0) {
+      EXPECT_GT(rays, 32u) << "ray " << i;
+    }
+  }
+  EXPECT_EQ(overflowed, 30);
+  EXPECT_EQ(fitted, 10);
+}
+
 // ---- (c) Rendered: absorbing tooth and gums before a backdrop, max_depth = 1, against the
 // reference's exact Fresnel branch sum (as in render_analytic_test).
 ReferenceComparison RenderAgainstReference(const Scene& scene, const Scene& reference_scene,
