@@ -30,9 +30,17 @@ grep -qE "^\| teeth\[0\]\.dentin\.albedo\[0\] \| [0-9.]+ \| ([0-9.]+|not identif
 "$study" --evaluate="$out/study/single/literature_gauss_newton" --capture="$out/study/single/capture" \
     --fitted_lights=3 --out="$out/eval" --threads=2 > /dev/null
 e="$out/eval/EVALUATION.md"
-row="$(grep -F "| $out/study/single/literature_gauss_newton |" "$e" | sed 's/^| [^|]* |//')"
+row="$(grep -F "| $out/study/single/literature_gauss_newton |" "$e" | head -1 | sed 's/^| [^|]* |//')"
 test -n "$row" || { echo "EVALUATION.md has no row for the run"; exit 1; }
 grep -qF -- "| gauss_newton |$row" "$r" || { echo "--evaluate differs from RESULTS.md: $row"; exit 1; }
+# Its parameter table's dentin surface distance (start -> fit) is the study's for that run
+# (RESULTS.md's distance row: start, then adam, gauss_newton, lbfgs, ncg).
+params="$(grep -F "| $out/study/single/literature_gauss_newton |" "$e" | sed -n 2p)"
+distance="$(echo "$params" | grep -oE '[0-9.]+ -> [0-9.]+ \([0-9.]+x\) \|$' | sed 's/ (.*//')"
+start="${distance% -> *}" fit="${distance#* -> }"
+test -n "$start" -a -n "$fit" || { echo "EVALUATION.md has no dentin surface distance: $params"; exit 1; }
+grep -qE "^\| dentin surface distance, mm \(corresponding vertices\) \| $start \| [0-9.]+ \| $fit \|" "$r" ||
+  { echo "--evaluate's dentin surface distance $start -> $fit is not RESULTS.md's"; exit 1; }
 # A misspelt --optimizers is refused by name before any work.
 if "$study" --quick --out="$out/bad" --optimizers=gauss_newton,gauss-newton 2> "$out/bad.err"; then
   echo "--optimizers=gauss-newton was accepted"; exit 1
