@@ -7,7 +7,8 @@
 //   recovery_study --out=DIR [--quick] [--budget_seconds=S] [--threads=N]
 //   recovery_study --evaluate=RUN_DIR,... --capture=DIR --out=DIR [--eval_spp=N]
 //     the image errors of finished runs (their fit.json) against a capture the study wrote,
-//     at more spp than the study's own table (its noise floor falls as 1/sqrt(spp)).
+//     at more spp than the study's own table (its noise floor falls as 1/sqrt(spp)), and their
+//     parameter errors and dentin surface distance against its truth.json.
 //
 // (a) one incisor: 3 cameras x 14 lights; lights 9..13 and the whole "right" camera are held
 //     out; (b) the 14-tooth jaw (full mode only). Starts: the literature values and (full mode)
@@ -79,7 +80,8 @@ DEFINE_bool(phase_known_controls, true,
 DEFINE_uint64(seed, 1, "Seed of the truth perturbation and the photos.");
 DEFINE_string(evaluate, "",
               "Comma-separated run folders (each with a fit.json): skip the study and write "
-              "OUT/EVALUATION.md, their image errors against --capture at --eval_spp.");
+              "OUT/EVALUATION.md, their image errors against --capture at --eval_spp and their "
+              "parameter errors and dentin surface distance against its truth.json.");
 DEFINE_string(capture, "",
               "--evaluate: a capture the study wrote (OUT/single/capture: scene.json, "
               "truth.json, photos/, masks/).");
@@ -548,7 +550,8 @@ int main(int argc, char** argv) {
       "recovery_study --out=DIR [--quick] [--budget_seconds=S]: the recovery study of issue 6; "
       "writes DIR/RESULTS.md, DIR/convergence_{literature,grid,jaw}.png and the runs' solver "
       "outputs.\n  recovery_study --evaluate=RUN_DIR,... --capture=DIR --out=DIR "
-      "[--eval_spp=N]: image errors of finished runs (their fit.json) against that capture.");
+      "[--eval_spp=N]: image and parameter errors of finished runs (their fit.json) against that "
+      "capture.");
   gflags::ParseCommandLineFlags(&argc, &argv, true);
   FLAGS_logtostderr = true;
   google::InitGoogleLogging(argv[0]);
