@@ -30,12 +30,11 @@ struct PointQueryState {
   DentinQueryCounts* counts = nullptr;
 };
 
-bool DentinPointQueryCallback(RTCPointQueryFunctionArguments* args) {
-  auto* state = static_cast<PointQueryState*>(args->userPtr);
-  if (args->geomID != state->geometry) return false;
+// Tests triangle `prim` against the nearest so far; true when it is nearer (state updated).
+bool ConsiderDentinTriangle(PointQueryState* state, unsigned prim) {
   DentinQueryCounts* counts = state->counts;
   if (counts) ++counts->callbacks;
-  const Eigen::Vector3i& tri = state->mesh->triangles[args->primID];
+  const Eigen::Vector3i& tri = state->mesh->triangles[prim];
   const auto& pos = *state->positions;
   // Most triangles a query visits are farther than the nearest so far (the leaves' boxes stand
   // off the curved surface). First a lower bound of the distance from 32 bytes per triangle
@@ -44,7 +43,7 @@ bool DentinPointQueryCallback(RTCPointQueryFunctionArguments* args) {
   // the closest point, its direction and barycentrics.
   // The margin keeps every triangle the full test below could accept (sqrt is monotone and
   // correctly rounded), so the result is exactly that of testing every triangle fully.
-  if (state->bounds[args->primID].CannotBeNearer(state->p, state->best)) {
+  if (state->bounds[prim].CannotBeNearer(state->p, state->best)) {
     if (counts) ++counts->rejected_by_bound;
     return false;
   }
@@ -60,18 +59,45 @@ bool DentinPointQueryCallback(RTCPointQueryFunctionArguments* args) {
       ClosestPointOnTriangle(state->p, pos[tri[0]], pos[tri[1]], pos[tri[2]]);
   if (r.distance >= state->best) return false;
   state->best = r.distance;
-  // Round up so that float rounding never culls a triangle nearer by less than an ulp.
-  args->query->radius = std::nextafter(static_cast<float>(r.distance), 1e30f);
   DentinClosestPoint* out = state->result;
   out->distance = r.distance;
   out->point = r.point;
   out->direction = r.direction;
-  out->triangle = static_cast<int>(args->primID);
+  out->triangle = static_cast<int>(prim);
   out->b[0] = r.b0;
   out->b[1] = r.b1;
   out->b[2] = r.b2;
   state->found = true;
   return true;
+}
+
+bool DentinPointQueryCallback(RTCPointQueryFunctionArguments* args) {
+  auto* state = static_cast<PointQueryState*>(args->userPtr);
+  if (args->geomID != state->geometry) return false;
+  if (!ConsiderDentinTriangle(state, args->primID)) return false;
+  // Round up so that float rounding never culls a triangle nearer by less than an ulp.
+  args->query->radius = std::nextafter(static_cast<float>(state->best), 1e30f);
+  return true;
+}
+
+// A candidate-grid cell's fill: every dentin triangle within `radius` of `p`, exactly.
+struct GatherState {
+  const std::vector<Eigen::Vector3d>* positions;
+  const TriangleMesh* mesh;
+  unsigned geometry;
+  Eigen::Vector3d p;
+  double radius;
+  std::vector<std::pair<double, int>> within;  // (distance, triangle)
+};
+
+bool GatherDentinTriangles(RTCPointQueryFunctionArguments* args) {
+  auto* state = static_cast<GatherState*>(args->userPtr);
+  if (args->geomID != state->geometry) return false;
+  const Eigen::Vector3i& tri = state->mesh->triangles[args->primID];
+  const auto& pos = *state->positions;
+  const double d = ClosestPointOnTriangle(state->p, pos[tri[0]], pos[tri[1]], pos[tri[2]]).distance;
+  if (d <= state->radius) state->within.emplace_back(d, static_cast<int>(args->primID));
+  return false;  // the radius stays: every triangle within it is wanted
 }
 
 // The float ray of origin + t dir, t in (t_min, t_max), with no hit yet.
@@ -274,7 +300,36 @@ void EmbreeScene::SetDentinWeights(int tooth, const Eigen::Vector3d& weights) {
     rtcUpdateGeometryBuffer(q.geometry, RTC_BUFFER_TYPE_VERTEX, 0);
     rtcCommitGeometry(q.geometry);
     rtcCommitScene(q.scene);
+    if (q.grid) ResetDentinCandidateGrid(tooth);
   }
+}
+
+void EmbreeScene::EnableDentinCandidateGrids(double radius, double cell) {
+  if (cell <= 0) cell = kDefaultGridCellPerRadius * radius;
+  CHECK(radius > 0) << "radius " << radius;
+  for (int tooth = 0; tooth < static_cast<int>(dentin_queries_.size()); ++tooth) {
+    DentinQueryScene& q = dentin_queries_[tooth];
+    if (geometries_[tooth_dentin_geometry_[tooth]].mesh->triangles.empty()) continue;
+    q.grid_radius = radius;
+    q.grid_cell = cell;
+    ResetDentinCandidateGrid(tooth);
+  }
+}
+
+void EmbreeScene::ResetDentinCandidateGrid(int tooth) {
+  DentinQueryScene& q = dentin_queries_[tooth];
+  const Geometry& g = geometries_[tooth_dentin_geometry_[tooth]];
+  Eigen::AlignedBox3d box;
+  for (const Eigen::Vector3d& v : g.positions) box.extend(v);
+  // Beyond the radius of the dentin's box no query finds a triangle (they traverse, and Embree
+  // culls at once).
+  const double grow = q.grid_radius * (1 + 1e-6) + 1e-6;
+  box.min().array() -= grow;
+  box.max().array() += grow;
+  // At most 512 cells along the longest side (2 MB of brick pointers), and 2^22 listed triangles
+  // (50 MB; a cell lists ~100–200 and the ball's 2 mm shell has ~7,000 cells of 0.4 mm).
+  const double cell = std::max(q.grid_cell, box.sizes().maxCoeff() / 512);
+  q.grid = std::make_unique<DentinCandidateGrid>(box, cell, int64_t{1} << 22);
 }
 
 bool EmbreeScene::Intersect(const Eigen::Vector3d& origin, const Eigen::Vector3d& dir, double t_min,
@@ -361,6 +416,71 @@ void EmbreeScene::SetVertexNormals(int geometry, std::vector<Eigen::Vector3d> no
 
 bool EmbreeScene::ClosestDentinPoint(int tooth, const Eigen::Vector3d& p, double radius,
                                      DentinClosestPoint* result, DentinQueryCounts* counts) const {
+  const DentinQueryScene& q = dentin_queries_[tooth];
+  if (q.grid && radius == q.grid_radius) {
+    const int64_t cell = q.grid->CellIndex(p);
+    if (cell >= 0) {
+      const DentinCandidateGrid::Candidates* list = q.grid->Find(cell);
+      DentinCandidateGrid::Candidates own;
+      if (!list) {
+        own = CellCandidates(tooth, cell);
+        if (counts) ++counts->grid_fills;
+        list = q.grid->Insert(cell, &own);
+        if (!list) list = &own;  // over the budget: this query's own
+      }
+      if (counts) ++counts->grid_queries;
+      return ClosestDentinPointFrom(tooth, p, radius, list, q.grid->CellCentre(cell), result,
+                                    counts);
+    }
+  }
+  return ClosestDentinPointFrom(tooth, p, radius, nullptr, p, result, counts);
+}
+
+DentinCandidateGrid::Candidates EmbreeScene::CellCandidates(int tooth, int64_t cell) const {
+  const DentinQueryScene& q = dentin_queries_[tooth];
+  const Eigen::Vector3d c = q.grid->CellCentre(cell);
+  const double h = q.grid->half_diagonal();
+  // d(c), if any point of the cell can be within the radius: d(p) ≤ R means d(c) ≤ R + h.
+  DentinClosestPoint nearest;
+  const double reach = (q.grid_radius + h) * (1 + 1e-6) + 1e-5 * (1 + c.cwiseAbs().maxCoeff());
+  if (!ClosestDentinPointFrom(tooth, c, reach, nullptr, c, &nearest, nullptr)) return {};
+  // The nearest triangle of any p in the cell with d(p) ≤ R is within min(d(c) + h, R) + h of c
+  // (dentin_candidate_grid.h). Embree culls in float: its radius gets a margin, the exact test
+  // below none but rounding's.
+  const double gather = (std::min(nearest.distance + h, q.grid_radius) + h) * (1 + 1e-9) + 1e-12;
+  const int geometry = tooth_dentin_geometry_[tooth];
+  GatherState state;
+  state.positions = &geometries_[geometry].positions;
+  state.mesh = geometries_[geometry].mesh;
+  state.geometry = static_cast<unsigned>(geometry);
+  state.p = c;
+  state.radius = gather;
+  RTCPointQuery query;
+  query.x = static_cast<float>(c.x());
+  query.y = static_cast<float>(c.y());
+  query.z = static_cast<float>(c.z());
+  query.radius = static_cast<float>(gather * (1 + 1e-5) + 1e-5 * (1 + c.cwiseAbs().maxCoeff()));
+  query.time = 0.f;
+  RTCPointQueryContext context;
+  rtcInitPointQueryContext(&context);
+  rtcPointQuery(q.scene, &query, &context, GatherDentinTriangles, &state);
+  // Nearest the centre first: the query's nearest so far then shrinks at once and the distance
+  // bounds reject most of the rest. (The order is fixed by the centre alone: deterministic.)
+  std::sort(state.within.begin(), state.within.end());
+  DentinCandidateGrid::Candidates list;
+  list.triangles.resize(state.within.size());
+  list.distances.resize(state.within.size());
+  for (size_t i = 0; i < state.within.size(); ++i) {
+    list.distances[i] = state.within[i].first;
+    list.triangles[i] = state.within[i].second;
+  }
+  return list;
+}
+
+bool EmbreeScene::ClosestDentinPointFrom(int tooth, const Eigen::Vector3d& p, double radius,
+                                         const DentinCandidateGrid::Candidates* candidates,
+                                         const Eigen::Vector3d& centre, DentinClosestPoint* result,
+                                         DentinQueryCounts* counts) const {
   const int geometry = tooth_dentin_geometry_[tooth];
   PointQueryState state;
   state.positions = &geometries_[geometry].positions;
@@ -373,6 +493,17 @@ bool EmbreeScene::ClosestDentinPoint(int tooth, const Eigen::Vector3d& p, double
   state.best = radius;
   state.counts = counts;
   if (counts) ++counts->queries;
+  if (candidates) {
+    // |p − T| ≥ |c − T| − |p − c|: past the first candidate whose bound reaches the nearest so
+    // far, none can be nearer (the margins cover the rounding of both distances).
+    const double offset = (p - centre).norm() * (1 + 1e-12) + 1e-12;
+    const size_t n = candidates->triangles.size();
+    for (size_t i = 0; i < n; ++i) {
+      if (candidates->distances[i] * (1 - 1e-12) - offset >= state.best) break;
+      ConsiderDentinTriangle(&state, static_cast<unsigned>(candidates->triangles[i]));
+    }
+    return state.found;
+  }
   RTCPointQuery query;
   query.x = static_cast<float>(p.x());
   query.y = static_cast<float>(p.y());

@@ -9,11 +9,13 @@
 
 #include <Eigen/Core>
 #include <cstdint>
+#include <memory>
 #include <string>
 #include <vector>
 
 #include "data/scene.h"
 #include "model/dentin_blend_shape.h"
+#include "render/dentin_candidate_grid.h"
 #include "render/triangle_geometry.h"
 
 namespace ivory {
@@ -51,6 +53,8 @@ struct DentinQueryCounts {
   uint64_t callbacks = 0;
   uint64_t rejected_by_bound = 0;
   uint64_t rejected_by_squared_distance = 0;
+  uint64_t grid_queries = 0;  // answered from a candidate grid's cell (of `queries`)
+  uint64_t grid_fills = 0;    // cells filled (each one traversal more)
 };
 
 class EmbreeScene {
@@ -85,6 +89,15 @@ class EmbreeScene {
   // With `counts`, adds what the query did to it.
   bool ClosestDentinPoint(int tooth, const Eigen::Vector3d& p, double radius,
                           DentinClosestPoint* result, DentinQueryCounts* counts = nullptr) const;
+
+  // From now on, queries of radius `radius` (the blend's cut-off) are answered from per-tooth
+  // candidate grids (DentinCandidateGrid) with cells of edge `cell` (≤ 0: radius / 5): the exact
+  // nearest distance, as the traversal's (an exact tie may pick another triangle with the same
+  // closest point), from a few triangles tested instead of a BVH traversal. The default cell
+  // was the fastest of edges 0.17–1.3 mm on bench/cycles_scenes' ball and incisor at 32–64 spp
+  // (radius 2 mm; bench/README.md). Not thread-safe with respect to queries.
+  static constexpr double kDefaultGridCellPerRadius = 0.2;
+  void EnableDentinCandidateGrids(double radius, double cell = 0);
 
   // Deforms tooth `tooth`'s dentin to D(c) (paper eq. 5) and refits the BVH. Not thread-safe
   // with respect to queries.
@@ -139,7 +152,19 @@ class EmbreeScene {
     // Lower bounds of the distance to each triangle (TriangleDistanceBound), kept with the
     // positions by SetDentinWeights.
     std::vector<TriangleDistanceBound> bounds;
+    // Candidate lists for queries of radius grid_radius (EnableDentinCandidateGrids), rebuilt
+    // empty whenever the dentin moves; null: every query traverses.
+    std::unique_ptr<DentinCandidateGrid> grid;
+    double grid_radius = 0;
+    double grid_cell = 0;
   };
+  void ResetDentinCandidateGrid(int tooth);
+  // The query from `candidates` (a cell of centre `centre`), or by traversal when null.
+  bool ClosestDentinPointFrom(int tooth, const Eigen::Vector3d& p, double radius,
+                              const DentinCandidateGrid::Candidates* candidates,
+                              const Eigen::Vector3d& centre, DentinClosestPoint* result,
+                              DentinQueryCounts* counts) const;
+  DentinCandidateGrid::Candidates CellCandidates(int tooth, int64_t cell) const;
   static void ComputeTriangleBounds(const Geometry& g, std::vector<TriangleDistanceBound>* bounds);
   static bool NoDegenerateTriangle(const Geometry& g);
   void BuildDentinQueryScene(int tooth);

@@ -118,7 +118,12 @@ double BlendWeightDerivative(double q, double s) {
 }
 
 VolumePathTracer::VolumePathTracer(const Scene& scene)
-    : scene_(scene), embree_(scene), resolver_(embree_) {}
+    : scene_(scene), embree_(scene), resolver_(embree_) {
+  // Every scattering vertex in a tooth queries its dentin at the blend's cut-off radius.
+  if (scene_.render.blend_scale > 0) {
+    embree_.EnableDentinCandidateGrids(kBlendCutoff * scene_.render.blend_scale);
+  }
+}
 
 Rgb VolumePathTracer::SigmaT(const Region& region) const {
   switch (region.kind) {

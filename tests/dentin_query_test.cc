@@ -8,6 +8,7 @@
 #include <limits>
 #include <random>
 #include <string>
+#include <thread>
 
 #include "render/embree_scene.h"
 #include "render/triangle_geometry.h"
@@ -115,6 +116,111 @@ TEST(DentinClosestPointTest, MostTrianglesAreRejectedByTheDistanceBound) {
   EXPECT_GT(per_query, 10);  // the traversal does hand over many triangles per query
   EXPECT_GT(by_bound, 0.5);
   EXPECT_LT(formed, 0.15);
+}
+
+// The candidate grid (EmbreeScene::EnableDentinCandidateGrids, the tracer's default) must give
+// the brute-force nearest distance exactly — its lists hold every triangle that can be nearest in
+// the cell, and the minimum over them is the same minimum — at the rest shape and after the
+// dentin moves (the grid is rebuilt empty), for points in, near and beyond the radius, and
+// whichever query fills a cell first. (A list gathered to d(c) + h instead of d(c) + 2h misses
+// the nearest triangle for points near the cells' corners: 18–195 of these points per cell size.)
+TEST(DentinClosestPointTest, CandidateGridMatchesBruteForceExactly) {
+  Scene scene;
+  scene.teeth.push_back(MakeSphereTooth(4, 2, MakeMedium(Rgb::Ones(), Rgb::Ones()),
+                                        MakeMedium(Rgb::Ones(), Rgb::Ones()), 4));
+  scene.teeth[0].dentin_modes = StretchModes(scene.teeth[0].dentin_mesh, 0.3);
+  const double radius = 2.0;
+  for (const double cell : {0.05, 0.4, 1.0}) {
+    EmbreeScene embree(scene);
+    embree.EnableDentinCandidateGrids(radius, cell);
+    const TriangleMesh& mesh = scene.teeth[0].dentin_mesh;
+    const DentinBlendShape& shape = embree.blend_shape(0);
+    std::mt19937_64 rng(29);
+    std::uniform_real_distribution<double> u(-4.5, 4.5);
+    int found = 0, mismatched = 0;
+    DentinQueryCounts counts;
+    for (const Eigen::Vector3d& weights :
+         {Eigen::Vector3d(0, 0, 0), Eigen::Vector3d(0.8, -0.5, 0.3), Eigen::Vector3d(-1, 1, 1)}) {
+      embree.SetDentinWeights(0, weights);
+      std::vector<Eigen::Vector3d> pos = mesh.positions;
+      shape.Deform(weights, &pos);
+      // Many points per cell: clustered around a few centres, so that most queries land in a
+      // cell another query filled.
+      std::normal_distribution<double> jitter(0.0, 0.15);
+      Eigen::Vector3d centre;
+      for (int i = 0; i < 3000; ++i) {
+        if (i % 60 == 0) centre = Eigen::Vector3d(u(rng), u(rng), u(rng));
+        const Eigen::Vector3d p = centre + Eigen::Vector3d(jitter(rng), jitter(rng), jitter(rng));
+        const BruteForce expected = NearestTriangle(mesh, pos, p);
+        DentinClosestPoint c;
+        const bool hit = embree.ClosestDentinPoint(0, p, radius, &c, &counts);
+        if (expected.distance < radius) {
+          ++found;
+          if (!hit || c.distance != expected.distance) {
+            ++mismatched;
+            continue;
+          }
+          const Eigen::Vector3i& f = mesh.triangles[c.triangle];
+          const ClosestPointResult r = ClosestPointOnTriangle(p, pos[f[0]], pos[f[1]], pos[f[2]]);
+          EXPECT_EQ(r.distance, c.distance);
+          EXPECT_EQ((r.point - c.point).norm(), 0.0);
+        } else {
+          mismatched += hit;
+        }
+      }
+    }
+    EXPECT_EQ(mismatched, 0) << "cell " << cell;
+    EXPECT_GT(found, 3000);  // of 9,000: the points do probe the query, not only its cut-off
+    // Points beyond the grid's box (the dentin's grown by the radius) traverse.
+    EXPECT_GT(counts.grid_queries, counts.queries / 2);
+    if (cell >= 0.4) EXPECT_LT(counts.grid_fills, counts.queries / 4);  // most reuse a cell
+  }
+}
+
+// Filled from two threads, in opposite orders, the grid answers every query as one thread alone
+// does, triangle and barycentrics included (the lists depend on the cell alone). (It tests about
+// as many triangles per query as the traversal hands its callback — the lists must hold every
+// triangle within d(c) + 2h — and saves the traversal itself: bench/README.md.)
+TEST(DentinClosestPointTest, CandidateGridIsDeterministicWhateverFillsFirst) {
+  Scene scene;
+  scene.teeth.push_back(MakeSphereTooth(4, 2, MakeMedium(Rgb::Ones(), Rgb::Ones()),
+                                        MakeMedium(Rgb::Ones(), Rgb::Ones()), 4));
+  std::mt19937_64 rng(31);
+  std::normal_distribution<double> n(0.0, 1.0);
+  std::uniform_real_distribution<double> u(2.2, 3.8);  // the enamel shell
+  std::vector<Eigen::Vector3d> points(20000);
+  for (Eigen::Vector3d& p : points) {
+    p = Eigen::Vector3d(n(rng), n(rng), n(rng)).normalized() * u(rng);
+  }
+  EmbreeScene serial(scene), parallel(scene), traversal(scene);
+  serial.EnableDentinCandidateGrids(2.0);
+  parallel.EnableDentinCandidateGrids(2.0);
+  std::vector<DentinClosestPoint> a(points.size()), b(points.size());
+  DentinQueryCounts grid_counts, traversal_counts;
+  for (size_t i = 0; i < points.size(); ++i) {
+    serial.ClosestDentinPoint(0, points[i], 2.0, &a[i], &grid_counts);
+    DentinClosestPoint c;
+    traversal.ClosestDentinPoint(0, points[i], 2.0, &c, &traversal_counts);
+  }
+  std::thread forward([&] {
+    for (size_t i = 0; i < points.size(); ++i)
+      parallel.ClosestDentinPoint(0, points[i], 2.0, &b[i]);
+  });
+  std::vector<DentinClosestPoint> b2(points.size());
+  for (size_t i = points.size(); i-- > 0;) parallel.ClosestDentinPoint(0, points[i], 2.0, &b2[i]);
+  forward.join();
+  for (size_t i = 0; i < points.size(); ++i) {
+    ASSERT_EQ(a[i].triangle, b[i].triangle) << i;
+    ASSERT_EQ(a[i].triangle, b2[i].triangle) << i;
+    ASSERT_EQ(a[i].distance, b[i].distance) << i;
+    ASSERT_EQ(a[i].b[0], b2[i].b[0]) << i;
+  }
+  const double grid_tests = double(grid_counts.callbacks) / grid_counts.queries;
+  const double traversal_tests = double(traversal_counts.callbacks) / traversal_counts.queries;
+  std::printf(
+      "triangles tested per query: grid %.1f (%.0f%% of queries filled a cell), "
+      "traversal %.1f\n",
+      grid_tests, 100.0 * grid_counts.grid_fills / grid_counts.queries, traversal_tests);
 }
 
 }  // namespace

@@ -1,0 +1,78 @@
+// Per-cell lists of the dentin triangles that can be nearest to a point of the cell: the
+// closest-point query of the sigmoid blend (EmbreeScene::ClosestDentinPoint) then tests a few
+// triangles instead of traversing a BVH whose axis-aligned leaf boxes stand off the curved dentin
+// and hand over ~70 triangles per query (bench/README.md, issue 16).
+//
+// A cell of centre c and half-diagonal h holds every triangle T with |c − T| ≤ d(c) + 2h, where
+// d(c) is c's distance to the dentin: for p in the cell, the nearest triangle T* of p has
+// |c − T*| ≤ |p − T*| + h = d(p) + h ≤ d(c) + 2h. So the minimum over the list is the minimum
+// over the whole dentin, exactly, and the result does not depend on which thread filled a cell
+// or when. Cells are filled lazily, by the first query that lands in them.
+#ifndef IVORY_RENDER_DENTIN_CANDIDATE_GRID_H_
+#define IVORY_RENDER_DENTIN_CANDIDATE_GRID_H_
+
+#include <Eigen/Core>
+#include <Eigen/Geometry>
+#include <atomic>
+#include <cstdint>
+#include <memory>
+#include <vector>
+
+namespace ivory {
+
+class DentinCandidateGrid {
+ public:
+  // Triangle indices, nearest to the cell's centre c first, with their distances from c: a query
+  // at p stops at the first whose |c − T| − |p − c| (a lower bound of |p − T|) is beyond its
+  // nearest so far. Empty: no triangle within the query radius of any point of the cell.
+  struct Candidates {
+    std::vector<int> triangles;
+    std::vector<double> distances;
+  };
+
+  // Cells of edge `cell` over `box`; lists of at most `max_entries` triangles in all are stored
+  // (beyond that Insert stores nothing, and the caller keeps its own list for the one query).
+  DentinCandidateGrid(const Eigen::AlignedBox3d& box, double cell, int64_t max_entries);
+  ~DentinCandidateGrid();
+  DentinCandidateGrid(const DentinCandidateGrid&) = delete;
+  DentinCandidateGrid& operator=(const DentinCandidateGrid&) = delete;
+
+  // p's cell, or -1 outside the grid.
+  int64_t CellIndex(const Eigen::Vector3d& p) const;
+  Eigen::Vector3d CellCentre(int64_t index) const;
+  // Bounds |p − centre| for every p that CellIndex puts in the cell (rounding included).
+  double half_diagonal() const { return half_diagonal_; }
+
+  // The cell's list, or nullptr when it is not filled yet. Thread-safe.
+  const Candidates* Find(int64_t index) const;
+  // Stores *list (moving it) as the cell's unless another thread stored one first (that one is
+  // returned) or the budget is spent (nullptr; *list is left as it was). Thread-safe.
+  const Candidates* Insert(int64_t index, Candidates* list);
+  // Forgets every list (the dentin moved). Not thread-safe with respect to queries.
+  void Clear();
+
+  // Triangles listed in the stored cells.
+  int64_t stored_entries() const { return stored_.load(std::memory_order_relaxed); }
+
+ private:
+  static constexpr int kBrick = 8;  // cells per brick edge: bricks are allocated when first used
+  struct Brick {
+    std::atomic<const Candidates*> cells[kBrick * kBrick * kBrick];
+    Brick();
+    ~Brick();
+  };
+  int64_t BrickIndex(int64_t index, int* slot) const;
+
+  Eigen::Vector3d origin_;
+  double cell_ = 0;
+  double half_diagonal_ = 0;
+  int64_t dims_[3] = {0, 0, 0};
+  int64_t brick_dims_[3] = {0, 0, 0};
+  int64_t max_entries_ = 0;
+  std::unique_ptr<std::atomic<Brick*>[]> bricks_;
+  std::atomic<int64_t> stored_{0};
+};
+
+}  // namespace ivory
+
+#endif  // IVORY_RENDER_DENTIN_CANDIDATE_GRID_H_
