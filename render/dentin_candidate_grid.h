@@ -27,7 +27,7 @@ class DentinCandidateGrid {
   // nearest so far. Empty: no triangle within the query radius of any point of the cell.
   struct Candidates {
     std::vector<int> triangles;
-    std::vector<double> distances;
+    std::vector<float> distances;  // rounded down: still lower bounds
   };
 
   // Cells of edge `cell` over `box`; lists of at most `max_entries` triangles in all are stored

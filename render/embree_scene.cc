@@ -471,7 +471,9 @@ DentinCandidateGrid::Candidates EmbreeScene::CellCandidates(int tooth, int64_t c
   list.triangles.resize(state.within.size());
   list.distances.resize(state.within.size());
   for (size_t i = 0; i < state.within.size(); ++i) {
-    list.distances[i] = state.within[i].first;
+    const double d = state.within[i].first;
+    const float f = static_cast<float>(d);
+    list.distances[i] = f > d ? std::nextafter(f, 0.f) : f;
     list.triangles[i] = state.within[i].second;
   }
   return list;
