@@ -59,7 +59,9 @@ BENCHMARK(BM_CaptureImagePass)
 
 // The closest-point query of the sigmoid blend (EmbreeScene::ClosestDentinPoint, radius 8 s)
 // that the tracer runs at every scattering vertex inside a tooth; RenderStats::rays does not
-// count it. Points uniform in tooth 0's enamel bounding box, one thread.
+// count it. Points uniform in tooth 0's enamel bounding box, one thread. The tracer answers
+// these from its candidate grids: the first iteration fills the points' cells, so the rate is
+// that of queries in filled cells (the fills show in the image pass).
 void BM_DentinPointQuery(benchmark::State& state) {
   const int teeth = static_cast<int>(state.range(0));
   const BenchScene& s = GetScene(teeth);

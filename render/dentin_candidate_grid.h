@@ -1,9 +1,10 @@
 // Per-cell lists of the dentin triangles that can be nearest to a point of the cell: the
-// closest-point query of the sigmoid blend (EmbreeScene::ClosestDentinPoint) then tests a few
-// triangles instead of traversing a BVH whose axis-aligned leaf boxes stand off the curved dentin
-// and hand over ~70 triangles per query (bench/README.md, issue 16).
+// closest-point query of the sigmoid blend (EmbreeScene::ClosestDentinPoint) then reads a sorted
+// list instead of traversing a BVH whose axis-aligned leaf boxes stand off the curved dentin
+// (bench/README.md, issue 16: the ball's images −20 %, the incisor's −11 %).
 //
-// A cell of centre c and half-diagonal h holds every triangle T with |c − T| ≤ d(c) + 2h, where
+// A cell of centre c and half-diagonal h holds every triangle T with |c − T| ≤ d(c) + 2h (capped
+// at R + h for the query radius R: EmbreeScene::CellCandidates), where
 // d(c) is c's distance to the dentin: for p in the cell, the nearest triangle T* of p has
 // |c − T*| ≤ |p − T*| + h = d(p) + h ≤ d(c) + 2h. So the minimum over the list is the minimum
 // over the whole dentin, exactly, and the result does not depend on which thread filled a cell

@@ -93,7 +93,7 @@ class EmbreeScene {
   // From now on, queries of radius `radius` (the blend's cut-off) are answered from per-tooth
   // candidate grids (DentinCandidateGrid) with cells of edge `cell` (≤ 0: radius / 5): the exact
   // nearest distance, as the traversal's (an exact tie may pick another triangle with the same
-  // closest point), from a few triangles tested instead of a BVH traversal. The default cell
+  // closest point), from a list read in order instead of a BVH traversal. The default cell
   // was the fastest of edges 0.17–1.3 mm on bench/cycles_scenes' ball and incisor at 32–64 spp
   // (radius 2 mm; bench/README.md). Not thread-safe with respect to queries.
   static constexpr double kDefaultGridCellPerRadius = 0.2;
