@@ -54,7 +54,7 @@ struct DentinQueryCounts {
   uint64_t rejected_by_bound = 0;
   uint64_t rejected_by_squared_distance = 0;
   uint64_t grid_queries = 0;  // answered from a candidate grid's cell (of `queries`)
-  uint64_t grid_fills = 0;    // cells filled (each one traversal more)
+  uint64_t grid_fills = 0;    // cells filled (each two traversals more)
 };
 
 class EmbreeScene {
