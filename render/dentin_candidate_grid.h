@@ -23,12 +23,21 @@ namespace ivory {
 
 class DentinCandidateGrid {
  public:
-  // Triangle indices, nearest to the cell's centre c first, with their distances from c: a query
-  // at p stops at the first whose |c − T| − |p − c| (a lower bound of |p − T|) is beyond its
-  // nearest so far. Empty: no triangle within the query radius of any point of the cell.
+  // Of a listed triangle T, seen from the cell's centre c: its distance |c − T| (rounded down,
+  // still a lower bound) and the unit direction n from c to its closest point x. T is convex
+  // and x its point nearest c, so T lies in the half-space (y − x)·n ≥ 0, and for any p
+  // |p − T| ≥ |c − T| − (p − c)·n, which for most listed triangles is beyond a query's nearest
+  // so far where the triangle inequality |p − T| ≥ |c − T| − |p − c| is not.
+  struct Candidate {
+    float distance = 0;
+    float direction[3] = {0, 0, 0};  // zero where c is on T (no half-space)
+  };
+  // Triangle indices, nearest to the cell's centre c first, with what bounds their distance
+  // from the cell's points: a query at p stops at the first whose |c − T| − |p − c| is beyond
+  // its nearest so far. Empty: no triangle within the query radius of any point of the cell.
   struct Candidates {
     std::vector<int> triangles;
-    std::vector<float> distances;  // rounded down: still lower bounds
+    std::vector<Candidate> bounds;
   };
 
   // Cells of edge `cell` over `box`; lists of at most `max_entries` triangles in all are stored

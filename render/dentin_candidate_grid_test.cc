@@ -6,14 +6,46 @@
 
 #include <random>
 
+#include "render/triangle_geometry.h"
+
 namespace ivory {
 namespace {
 
 DentinCandidateGrid::Candidates List(std::vector<int> triangles) {
   DentinCandidateGrid::Candidates c;
-  c.distances.assign(triangles.size(), 1.0);
+  c.bounds.resize(triangles.size());
   c.triangles = std::move(triangles);
   return c;
+}
+
+// The half-space bound that Candidate documents: with x the point of T nearest c and
+// n = (x − c) / |x − c|, every p has |p − T| ≥ |c − T| − (p − c)·n. (Would fail for a direction
+// not through the closest point, e.g. towards the centroid: checked below.)
+TEST(DentinCandidateGridTest, TheHalfSpaceOfTheClosestPointBoundsEveryPointsDistance) {
+  std::mt19937_64 rng(17);
+  std::normal_distribution<double> n(0.0, 1.0);
+  const auto random = [&](double scale) -> Eigen::Vector3d {
+    return Eigen::Vector3d(n(rng), n(rng), n(rng)) * scale;
+  };
+  int tight = 0, centroid_violations = 0;
+  for (int t = 0; t < 2000; ++t) {
+    const Eigen::Vector3d v0 = random(1), v1 = v0 + random(0.3), v2 = v0 + random(0.3);
+    const Eigen::Vector3d c = random(1.5);
+    const ClosestPointResult from_c = ClosestPointOnTriangle(c, v0, v1, v2);
+    const Eigen::Vector3d dir = (from_c.point - c).normalized();
+    const Eigen::Vector3d to_centroid = ((v0 + v1 + v2) / 3 - c).normalized();
+    for (int k = 0; k < 20; ++k) {
+      const Eigen::Vector3d p = c + random(0.4);
+      const double distance = ClosestPointOnTriangle(p, v0, v1, v2).distance;
+      const double bound = from_c.distance - (p - c).dot(dir);
+      ASSERT_GE(distance, bound - 1e-12) << "triangle " << t << ", point " << k;
+      tight += bound > distance - 1e-3;
+      centroid_violations += from_c.distance - (p - c).dot(to_centroid) > distance + 1e-9;
+    }
+  }
+  // Of 40,000 points: ~1,000 within 1e-3 of the distance (not a trivial bound).
+  EXPECT_GT(tight, 500) << centroid_violations;
+  EXPECT_GT(centroid_violations, 100);  // and the direction matters
 }
 
 TEST(DentinCandidateGridTest, EveryPointOfACellIsWithinTheHalfDiagonalOfItsCentre) {

@@ -87,7 +87,15 @@ struct GatherState {
   unsigned geometry;
   Eigen::Vector3d p;
   double radius;
-  std::vector<std::pair<double, int>> within;  // (distance, triangle)
+  struct Within {
+    double distance;
+    int triangle;
+    Eigen::Vector3d closest;
+    bool operator<(const Within& o) const {
+      return distance < o.distance || (distance == o.distance && triangle < o.triangle);
+    }
+  };
+  std::vector<Within> within;
 };
 
 bool GatherDentinTriangles(RTCPointQueryFunctionArguments* args) {
@@ -95,8 +103,11 @@ bool GatherDentinTriangles(RTCPointQueryFunctionArguments* args) {
   if (args->geomID != state->geometry) return false;
   const Eigen::Vector3i& tri = state->mesh->triangles[args->primID];
   const auto& pos = *state->positions;
-  const double d = ClosestPointOnTriangle(state->p, pos[tri[0]], pos[tri[1]], pos[tri[2]]).distance;
-  if (d <= state->radius) state->within.emplace_back(d, static_cast<int>(args->primID));
+  const ClosestPointResult r =
+      ClosestPointOnTriangle(state->p, pos[tri[0]], pos[tri[1]], pos[tri[2]]);
+  if (r.distance <= state->radius) {
+    state->within.push_back({r.distance, static_cast<int>(args->primID), r.point});
+  }
   return false;  // the radius stays: every triangle within it is wanted
 }
 
@@ -469,12 +480,20 @@ DentinCandidateGrid::Candidates EmbreeScene::CellCandidates(int tooth, int64_t c
   std::sort(state.within.begin(), state.within.end());
   DentinCandidateGrid::Candidates list;
   list.triangles.resize(state.within.size());
-  list.distances.resize(state.within.size());
+  list.bounds.resize(state.within.size());
   for (size_t i = 0; i < state.within.size(); ++i) {
-    const double d = state.within[i].first;
-    const float f = static_cast<float>(d);
-    list.distances[i] = f > d ? std::nextafter(f, 0.f) : f;
-    list.triangles[i] = state.within[i].second;
+    const GatherState::Within& w = state.within[i];
+    const float f = static_cast<float>(w.distance);
+    DentinCandidateGrid::Candidate& b = list.bounds[i];
+    b.distance = f > w.distance ? std::nextafter(f, 0.f) : f;
+    const Eigen::Vector3d n = w.closest - c;
+    const double norm = n.norm();
+    // Nearer than 1e-5 of the coordinates the direction could be rounding's (and the bound,
+    // |c − T| ≈ 0, is of no use): no half-space.
+    if (norm > 1e-5 * (1 + c.cwiseAbs().maxCoeff())) {
+      for (int k = 0; k < 3; ++k) b.direction[k] = static_cast<float>(n[k] / norm);
+    }
+    list.triangles[i] = w.triangle;
   }
   return list;
 }
@@ -497,11 +516,28 @@ bool EmbreeScene::ClosestDentinPointFrom(int tooth, const Eigen::Vector3d& p, do
   if (counts) ++counts->queries;
   if (candidates) {
     // |p − T| ≥ |c − T| − |p − c|: past the first candidate whose bound reaches the nearest so
-    // far, none can be nearer (the margins cover the rounding of both distances).
-    const double offset = (p - centre).norm() * (1 + 1e-12) + 1e-12;
+    // far, none can be nearer (the margins cover the rounding of both distances). Before that,
+    // the half-space bound |p − T| ≥ |c − T| − u·n (Candidate) passes over ~90 % of the listed
+    // triangles without reading them (bench/README.md). Its dot product is in float: u and n
+    // are rounded to float (relative 6e-8; n is unit to 2e-7 and, from a closest point exact to
+    // 1e-12 of the coordinates at |c − T| > 1e-5 of them, in direction to 1e-7) and the dot
+    // product adds 3 roundings, which 4e-6 |u| covers.
+    const Eigen::Vector3d u = p - centre;
+    const double offset = u.norm() * (1 + 1e-12) + 1e-12;
+    const float ux = static_cast<float>(u.x()), uy = static_cast<float>(u.y()),
+                uz = static_cast<float>(u.z());
+    const double slack = 4e-6 * offset + 1e-12 * (1 + centre.cwiseAbs().maxCoeff());
     const size_t n = candidates->triangles.size();
+    const DentinCandidateGrid::Candidate* bounds = candidates->bounds.data();
     for (size_t i = 0; i < n; ++i) {
-      if (candidates->distances[i] * (1 - 1e-12) - offset >= state.best) break;
+      const DentinCandidateGrid::Candidate& b = bounds[i];
+      const double d = b.distance * (1 - 1e-12);
+      if (d - offset >= state.best) break;
+      const float along = b.direction[0] * ux + b.direction[1] * uy + b.direction[2] * uz;
+      if (d - along - slack >= state.best * (1 + 1e-12)) {
+        if (counts) ++counts->rejected_by_half_space;
+        continue;
+      }
       ConsiderDentinTriangle(&state, static_cast<unsigned>(candidates->triangles[i]));
     }
     return state.found;

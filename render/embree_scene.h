@@ -55,6 +55,8 @@ struct DentinQueryCounts {
   uint64_t rejected_by_squared_distance = 0;
   uint64_t grid_queries = 0;  // answered from a candidate grid's cell (of `queries`)
   uint64_t grid_fills = 0;    // cells filled (each two traversals more)
+  // listed triangles a grid query passed over by their half-space bound (not in `callbacks`)
+  uint64_t rejected_by_half_space = 0;
 };
 
 class EmbreeScene {

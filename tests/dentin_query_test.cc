@@ -174,6 +174,9 @@ TEST(DentinClosestPointTest, CandidateGridMatchesBruteForceExactly) {
     // Points beyond the grid's box (the dentin's grown by the radius) traverse.
     EXPECT_GT(counts.grid_queries, counts.queries / 2);
     if (cell >= 0.4) EXPECT_LT(counts.grid_fills, counts.queries / 4);  // most reuse a cell
+    // The half-space bound does the work (without it, every listed triangle before the stop
+    // would go to the callback's bounds): the exactness above is tested with it.
+    EXPECT_GT(counts.rejected_by_half_space, counts.callbacks) << "cell " << cell;
   }
 }
 
