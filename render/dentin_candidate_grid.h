@@ -38,6 +38,11 @@ class DentinCandidateGrid {
   struct Candidates {
     std::vector<int> triangles;
     std::vector<Candidate> bounds;
+    // A cone about `axis` of half-angle acos(cos_angle) holds every direction: then
+    // (p − c)·n ≤ |p − c| cos(max(0, ∠(p − c, axis) − angle)) for all of them, and the stop along
+    // the list may subtract that instead of |p − c|. cos_angle −1: no cone (every direction).
+    Eigen::Vector3d axis = Eigen::Vector3d::Zero();
+    double cos_angle = -1;
   };
 
   // Cells of edge `cell` over `box`; lists of at most `max_entries` triangles in all are stored

@@ -7,6 +7,7 @@
 #include <limits>
 #include <utility>
 
+#include "model/constants.h"
 #include "render/shading_normals.h"
 #include "render/triangle_geometry.h"
 
@@ -495,6 +496,25 @@ DentinCandidateGrid::Candidates EmbreeScene::CellCandidates(int tooth, int64_t c
     }
     list.triangles[i] = w.triangle;
   }
+  // The cone of the directions: about their mean, as wide as the widest (in double from the
+  // float directions, with 1e-6 for their rounding); none if an entry has no direction.
+  Eigen::Vector3d mean = Eigen::Vector3d::Zero();
+  bool every = !list.bounds.empty();
+  for (const DentinCandidateGrid::Candidate& b : list.bounds) {
+    const Eigen::Vector3d n(b.direction[0], b.direction[1], b.direction[2]);
+    if (n.squaredNorm() == 0) every = false;
+    mean += n;
+  }
+  if (every && mean.norm() > 1e-3 * list.bounds.size()) {
+    list.axis = mean.normalized();
+    double widest = 0;
+    for (const DentinCandidateGrid::Candidate& b : list.bounds) {
+      const Eigen::Vector3d n =
+          Eigen::Vector3d(b.direction[0], b.direction[1], b.direction[2]).normalized();
+      widest = std::max(widest, std::acos(std::clamp(n.dot(list.axis), -1.0, 1.0)));
+    }
+    list.cos_angle = std::cos(std::min(kPi, widest + 1e-6));
+  }
   return list;
 }
 
@@ -515,10 +535,11 @@ bool EmbreeScene::ClosestDentinPointFrom(int tooth, const Eigen::Vector3d& p, do
   state.counts = counts;
   if (counts) ++counts->queries;
   if (candidates) {
-    // |p − T| ≥ |c − T| − |p − c|: past the first candidate whose bound reaches the nearest so
-    // far, none can be nearer (the margins cover the rounding of both distances). Before that,
-    // the half-space bound |p − T| ≥ |c − T| − u·n (Candidate) passes over ~90 % of the listed
-    // triangles without reading them (bench/README.md). Its dot product is in float: u and n
+    // |p − T| ≥ |c − T| − |p − c|, or − reach with the directions' cone: past the first
+    // candidate whose bound reaches the nearest so far, none can be nearer (the margins cover the
+    // rounding of both distances; the cone cuts the entries read by a third on the ball). Before
+    // that, the half-space bound |p − T| ≥ |c − T| − u·n (Candidate) passes over ~90 % of the
+    // listed triangles without reading them (bench/README.md). Its dot product is in float: u and n
     // are rounded to float (relative 6e-8; n is unit to 2e-7 and, from a closest point exact to
     // 1e-12 of the coordinates at |c − T| > 1e-5 of them, in direction to 1e-7) and the dot
     // product adds 3 roundings, which 4e-6 |u| covers.
@@ -527,12 +548,25 @@ bool EmbreeScene::ClosestDentinPointFrom(int tooth, const Eigen::Vector3d& p, do
     const float ux = static_cast<float>(u.x()), uy = static_cast<float>(u.y()),
                 uz = static_cast<float>(u.z());
     const double slack = 4e-6 * offset + 1e-12 * (1 + centre.cwiseAbs().maxCoeff());
+    // The stop: every remaining entry's half-space bound is at least its |c − T| − reach, with
+    // reach = max over the directions' cone of u·n (≤ |u|), rounded up.
+    double reach = offset;
+    if (candidates->cos_angle > -1 && offset > 0) {
+      const double cos_phi = std::clamp(u.dot(candidates->axis) / offset, -1.0, 1.0);
+      if (cos_phi < candidates->cos_angle) {  // u outside the cone: the nearest direction in it
+        const double sin_phi = std::sqrt(std::max(0.0, 1 - cos_phi * cos_phi));
+        const double cos_a = candidates->cos_angle;
+        const double sin_a = std::sqrt(std::max(0.0, 1 - cos_a * cos_a));
+        reach = std::min(offset, offset * (cos_phi * cos_a + sin_phi * sin_a) + 1e-9 * offset);
+      }
+    }
+    reach += slack;
     const size_t n = candidates->triangles.size();
     const DentinCandidateGrid::Candidate* bounds = candidates->bounds.data();
     for (size_t i = 0; i < n; ++i) {
       const DentinCandidateGrid::Candidate& b = bounds[i];
       const double d = b.distance * (1 - 1e-12);
-      if (d - offset >= state.best) break;
+      if (d - reach >= state.best * (1 + 1e-12)) break;
       const float along = b.direction[0] * ux + b.direction[1] * uy + b.direction[2] * uz;
       if (d - along - slack >= state.best * (1 + 1e-12)) {
         if (counts) ++counts->rejected_by_half_space;

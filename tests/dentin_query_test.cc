@@ -123,7 +123,9 @@ TEST(DentinClosestPointTest, MostTrianglesAreRejectedByTheDistanceBound) {
 // the cell, and the minimum over them is the same minimum — at the rest shape and after the
 // dentin moves (the grid is rebuilt empty), for points in, near and beyond the radius, and
 // whichever query fills a cell first. (A list gathered to d(c) + h instead of d(c) + 2h misses
-// the nearest triangle for points near the cells' corners: 18–195 of these points per cell size.)
+// the nearest triangle for points near the cells' corners: 18–195 of these points per cell size.
+// So do a half-space bound of the wrong sign, d + u·n, and a stop along the list that takes the
+// directions' cone as cos φ cos θ, without the sin φ sin θ term.)
 TEST(DentinClosestPointTest, CandidateGridMatchesBruteForceExactly) {
   Scene scene;
   scene.teeth.push_back(MakeSphereTooth(4, 2, MakeMedium(Rgb::Ones(), Rgb::Ones()),
