@@ -33,8 +33,9 @@ class DentinCandidateGrid {
     float direction[3] = {0, 0, 0};  // zero where c is on T (no half-space)
   };
   // Triangle indices, nearest to the cell's centre c first, with what bounds their distance
-  // from the cell's points: a query at p stops at the first whose |c − T| − |p − c| is beyond
-  // its nearest so far. Empty: no triangle within the query radius of any point of the cell.
+  // from the cell's points: a query at p stops at the first whose |c − T| − max u·n over the
+  // directions' cone (at most |p − c|) is beyond its nearest so far. Empty: no triangle within
+  // the query radius of any point of the cell.
   struct Candidates {
     std::vector<int> triangles;
     std::vector<Candidate> bounds;
