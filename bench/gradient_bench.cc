@@ -13,6 +13,7 @@
 #include <algorithm>
 #include <cstdio>
 #include <string>
+#include <utility>
 
 #include "bench/bench_scenes.h"
 
@@ -41,8 +42,8 @@ class GradientPass {
   RenderStats operator()() {
     std::fill(gradient_.begin(), gradient_.end(), 0.0);
     RenderStats stats;
-    s_.tracer->RenderGradient(0, 0, adjoint_, s_.layout, options_, gradient_options_,
-                              &gradient_, &stats);
+    s_.tracer->RenderGradient(0, 0, adjoint_, s_.layout, options_, gradient_options_, &gradient_,
+                              &stats);
     benchmark::DoNotOptimize(gradient_.data());
     return stats;
   }
@@ -133,23 +134,26 @@ std::string Ratio(double a, double b, const char* format = "%.3f") {
   return text;
 }
 
-// Efficiency of the dentin-weight derivative against the continuation probability of the
-// interface term (GradientPassOptions::interface_continuation_probability = P/100): per
-// invocation, gradient passes of the incisor with 8 independent seeds; the sample variance of
+// Efficiency of the dentin-weight derivative against the interface term's continuation: per
+// invocation, gradient passes of one scene with 8 independent seeds; the sample variance of
 // each dentin weight's derivative times the wall time per pass (lower is better: the variance a
-// second of passes leaves). P = 0 is the pass without the interface term (biased: for the cost).
+// second of passes leaves). Arguments: teeth, P, the interface term's continuation probability
+// in percent (GradientPassOptions::interface_continuation_probability = P/100). P = 0 is the
+// pass without the interface term (biased: for the cost).
 struct EfficiencyEntry {
   double seconds_per_pass = 0;
-  Eigen::Vector3d variance = Eigen::Vector3d::Zero();
+  Eigen::VectorXd variance;
 };
-std::map<int, std::vector<EfficiencyEntry>>& EfficiencyResults() {
-  static std::map<int, std::vector<EfficiencyEntry>> results;
+using EfficiencyKey = std::pair<int, int>;  // teeth, P
+std::map<EfficiencyKey, std::vector<EfficiencyEntry>>& EfficiencyResults() {
+  static std::map<EfficiencyKey, std::vector<EfficiencyEntry>> results;
   return results;
 }
 
 void BM_DentinWeightEfficiency(benchmark::State& state) {
-  const int percent = static_cast<int>(state.range(0));
-  const BenchScene& s = GetScene(1);
+  const int teeth = static_cast<int>(state.range(0));
+  const int percent = static_cast<int>(state.range(1));
+  const BenchScene& s = GetScene(teeth);
   GradientPassOptions gradient_options;
   gradient_options.dentin_interface_term = percent > 0;
   gradient_options.interface_continuation_probability = percent / 100.0;
@@ -157,37 +161,45 @@ void BM_DentinWeightEfficiency(benchmark::State& state) {
   const Camera& camera = s.scene.cameras[0];
   const size_t n = size_t(camera.width) * camera.height;
   const std::vector<Rgb> adjoint(n, Rgb::Constant(1.0 / (3.0 * n)));
-  const int first = s.layout.ToothDentinWeights(0);
+  std::vector<int> weights;  // every tooth's dentin weights
+  for (int t = 0; t < teeth; ++t) {
+    for (int k = 0; k < 3; ++k) weights.push_back(s.layout.ToothDentinWeights(t) + k);
+  }
   constexpr int kSeeds = 8;
   EfficiencyEntry entry;
-  Eigen::Vector3d sum = Eigen::Vector3d::Zero(), sum2 = Eigen::Vector3d::Zero();
+  const int m = static_cast<int>(weights.size());
+  Eigen::VectorXd sum = Eigen::VectorXd::Zero(m), sum2 = Eigen::VectorXd::Zero(m);
   int passes = 0;
-  uint64_t seed = 1;
+  // Fresh seeds in every invocation (repetitions would otherwise repeat the same passes).
+  static std::map<EfficiencyKey, uint64_t> next_seed;
+  uint64_t& seed = next_seed.emplace(EfficiencyKey{teeth, percent}, 1).first->second;
   for (auto _ : state) {
     for (int k = 0; k < kSeeds; ++k) {
       options.seed = seed++;
       std::vector<double> g(s.layout.size(), 0.0);
       RenderStats stats;
       s.tracer->RenderGradient(0, 0, adjoint, s.layout, options, gradient_options, &g, &stats);
-      const Eigen::Vector3d w(g[first], g[first + 1], g[first + 2]);
-      sum += w;
-      sum2 += w.cwiseProduct(w);
+      for (int i = 0; i < m; ++i) {
+        sum[i] += g[weights[i]];
+        sum2[i] += g[weights[i]] * g[weights[i]];
+      }
       entry.seconds_per_pass += stats.seconds;
       ++passes;
     }
   }
   entry.seconds_per_pass /= passes;
   entry.variance = (sum2 - sum.cwiseProduct(sum) / passes) / (passes - 1);
-  EfficiencyResults()[percent].push_back(entry);
+  EfficiencyResults()[EfficiencyKey{teeth, percent}].push_back(entry);
   state.counters["ms/pass"] = entry.seconds_per_pass * 1e3;
   state.counters["var_x_s"] = entry.variance.mean() * entry.seconds_per_pass;
 }
+void EfficiencyArgs(benchmark::internal::Benchmark* b) {
+  for (int teeth : {1, 14}) {
+    for (int percent : {100, 50, 25, 10, 0}) b->Args({teeth, percent});
+  }
+}
 BENCHMARK(BM_DentinWeightEfficiency)
-    ->Arg(100)
-    ->Arg(50)
-    ->Arg(25)
-    ->Arg(10)
-    ->Arg(0)
+    ->Apply(EfficiencyArgs)
     ->Iterations(8)
     ->UseRealTime()
     ->Unit(benchmark::kMillisecond);
@@ -195,30 +207,35 @@ BENCHMARK(BM_DentinWeightEfficiency)
 void PrintEfficiency() {
   if (EfficiencyResults().empty()) return;
   std::printf(
-      "\nDentin-weight derivative vs the interface term's continuation probability P (incisor, "
-      "%dx%d, %d spp, every core; sample variances over all seeds of all invocations' passes,\n"
-      "var x s = variance x wall seconds per pass, lower is better; relative to P = 100; P = 0: "
-      "no interface term, biased)\n%5s %9s %12s %12s %12s %12s\n",
-      kWidth, kHeight, kSpp, "P", "ms/pass", "sd w0", "sd w1", "sd w2", "var x s rel.");
+      "\nDentin-weight derivatives vs the interface term's continuation probability P (%dx%d, %d "
+      "spp, every "
+      "core; sample variances over all seeds of all invocations' passes; sd w0..w2: tooth 0's, "
+      "var x s: the variance averaged over every tooth's weights x wall seconds per pass, lower is "
+      "better, "
+      "relative to P = 100; P = 0: no interface term, biased)\n%5s %5s %9s %12s %12s %12s "
+      "%12s\n",
+      kWidth, kHeight, kSpp, "teeth", "P", "ms/pass", "sd w0", "sd w1", "sd w2", "var x s rel.");
   auto pooled = [](const std::vector<EfficiencyEntry>& v) {
     EfficiencyEntry e;
+    e.variance = Eigen::VectorXd::Zero(v.front().variance.size());
     for (const EfficiencyEntry& x : v) {
       e.seconds_per_pass += x.seconds_per_pass / v.size();
       e.variance += x.variance / v.size();
     }
     return e;
   };
-  const auto base = EfficiencyResults().find(100);
-  const EfficiencyEntry b = base != EfficiencyResults().end() ? pooled(base->second)
-                                                              : EfficiencyEntry();
   for (auto it = EfficiencyResults().rbegin(); it != EfficiencyResults().rend(); ++it) {
+    const auto& [teeth, percent] = it->first;
+    const auto base = EfficiencyResults().find(EfficiencyKey{teeth, 100});
     const EfficiencyEntry e = pooled(it->second);
-    const double rel = b.seconds_per_pass > 0 ? (e.variance.mean() * e.seconds_per_pass) /
-                                                     (b.variance.mean() * b.seconds_per_pass)
-                                               : 0;
-    std::printf("%5d %9.1f %12.3g %12.3g %12.3g %12.3f\n", it->first, e.seconds_per_pass * 1e3,
-                std::sqrt(e.variance[0]), std::sqrt(e.variance[1]), std::sqrt(e.variance[2]),
-                rel);
+    double rel = 0;
+    if (base != EfficiencyResults().end()) {
+      const EfficiencyEntry b = pooled(base->second);
+      rel = (e.variance.mean() * e.seconds_per_pass) / (b.variance.mean() * b.seconds_per_pass);
+    }
+    std::printf("%5d %5d %9.1f %12.3g %12.3g %12.3g %12.3f\n", teeth, percent,
+                e.seconds_per_pass * 1e3, std::sqrt(e.variance[0]), std::sqrt(e.variance[1]),
+                std::sqrt(e.variance[2]), rel);
   }
 }
 
@@ -232,9 +249,8 @@ void PrintSummary() {
       "path and per Embree query of ours (gradient pass); embree_ns/ray: raw rtcIntersect1, CPU "
       "time\n",
       kWidth, kHeight, kSpp);
-  std::printf("%-9s %-5s %7s %3s %9s %11s %8s %12s %15s %8s %9s %10s %9s %11s %13s\n",
-              "interface", "teeth",
-              "threads", "n", "image_ms", "gradient_ms", "grad/img", "image_cpu_ms",
+  std::printf("%-9s %-5s %7s %3s %9s %11s %8s %12s %15s %8s %9s %10s %9s %11s %13s\n", "interface",
+              "teeth", "threads", "n", "image_ms", "gradient_ms", "grad/img", "image_cpu_ms",
               "gradient_cpu_ms", "grad/img", "Mpaths/s", "rays/path", "us/path", "grad_ns/ray",
               "embree_ns/ray");
   for (const auto& [key, g] : Results()) {
@@ -246,8 +262,9 @@ void PrintSummary() {
     const double grad_ms = g.MedianOf(PassMs), grad_cpu_ms = g.MedianOf(PassCpuMs);
     std::printf(
         "%-9s %-5d %7d %3d %9s %11.1f %8s %12s %15.1f %8s %9.4f %10.2f %9.2f %11.1f %13.1f\n",
-        kind == "gradient" ? "with" : "without", teeth, threads, g.invocations(), Ratio(image_ms, 1, "%.1f").c_str(), grad_ms,
-        Ratio(grad_ms, image_ms).c_str(), Ratio(image_cpu_ms, 1, "%.1f").c_str(), grad_cpu_ms,
+        kind == "gradient" ? "with" : "without", teeth, threads, g.invocations(),
+        Ratio(image_ms, 1, "%.1f").c_str(), grad_ms, Ratio(grad_ms, image_ms).c_str(),
+        Ratio(image_cpu_ms, 1, "%.1f").c_str(), grad_cpu_ms,
         Ratio(grad_cpu_ms, image_cpu_ms).c_str(),
         g.MedianOf([](const PassTotals& p, const RawBatch&) { return p.MpathsPerSecond(); }),
         g.MedianOf([](const PassTotals& p, const RawBatch&) { return p.RaysPerPath(); }),
