@@ -490,9 +490,13 @@ DentinCandidateGrid::Candidates EmbreeScene::CellCandidates(int tooth, int64_t c
     const Eigen::Vector3d n = w.closest - c;
     const double norm = n.norm();
     // Nearer than 1e-5 of the coordinates the direction could be rounding's (and the bound,
-    // |c − T| ≈ 0, is of no use): no half-space.
+    // |c − T| ≈ 0, is of no use): no half-space. Its distance is stored as 0, for with a zero
+    // direction the query's test reads |c − T| − 0, which is not a bound (|c − T| − |p − c| is):
+    // 0 is one, and the stop stays valid (it needs stored ≤ true distances, true ones ascending).
     if (norm > 1e-5 * (1 + c.cwiseAbs().maxCoeff())) {
       for (int k = 0; k < 3; ++k) b.direction[k] = static_cast<float>(n[k] / norm);
+    } else {
+      b.distance = 0;
     }
     list.triangles[i] = w.triangle;
   }

@@ -149,7 +149,7 @@ TEST(DentinClosestPointTest, CandidateGridMatchesBruteForceExactly) {
       // Many points per cell: clustered around a few centres, so that most queries land in a
       // cell another query filled.
       std::normal_distribution<double> jitter(0.0, 0.15);
-      Eigen::Vector3d centre;
+      Eigen::Vector3d centre = Eigen::Vector3d::Zero();
       for (int i = 0; i < 3000; ++i) {
         if (i % 60 == 0) centre = Eigen::Vector3d(u(rng), u(rng), u(rng));
         const Eigen::Vector3d p = centre + Eigen::Vector3d(jitter(rng), jitter(rng), jitter(rng));
@@ -175,7 +175,9 @@ TEST(DentinClosestPointTest, CandidateGridMatchesBruteForceExactly) {
     EXPECT_GT(found, 3000);  // of 9,000: the points do probe the query, not only its cut-off
     // Points beyond the grid's box (the dentin's grown by the radius) traverse.
     EXPECT_GT(counts.grid_queries, counts.queries / 2);
-    if (cell >= 0.4) EXPECT_LT(counts.grid_fills, counts.queries / 4);  // most reuse a cell
+    if (cell >= 0.4) {
+      EXPECT_LT(counts.grid_fills, counts.queries / 4);  // most reuse a cell
+    }
     // The half-space bound does the work (without it, every listed triangle before the stop
     // would go to the callback's bounds): the exactness above is tested with it.
     EXPECT_GT(counts.rejected_by_half_space, counts.callbacks) << "cell " << cell;
