@@ -6,6 +6,7 @@
 //   BM_ImagePass/TEETH/THREADS   RenderRadiance of camera "center", light 0 ("Mpaths/s",
 //                                "Mrays/s", "fraction_of_embree")
 //   BM_DentinPointQuery/TEETH    the blend's closest-point query to the dentin ("queries/s")
+//   BM_SetDentinWeights/TEETH/BATCH  moving every tooth's dentin, as a fit's evaluation point does
 // TEETH is 1 (single incisor + backdrop) or 14 (upper jaw + gums + cavity); THREADS is 1 and
 // every core. A summary table follows the benchmark output.
 #include <benchmark/benchmark.h>
@@ -13,6 +14,7 @@
 #include <chrono>
 #include <cstdio>
 #include <random>
+#include <utility>
 #include <vector>
 
 #include "bench/bench_scenes.h"
@@ -97,6 +99,38 @@ void BM_DentinPointQuery(benchmark::State& state) {
   state.counters["bound_rejects"] = double(counts.rejected_by_bound) / counts.callbacks;
 }
 BENCHMARK(BM_DentinPointQuery)->Arg(1)->Arg(14)->UseRealTime()->Unit(benchmark::kMillisecond);
+
+// What a fit pays per evaluation point that moves the dentin: every tooth's blend weights set
+// anew (the deformed mesh, its distance bounds, Embree's commits, the candidate grid emptied),
+// BATCH 1 with one commit of the scene as SceneEvaluator::SetUnconstrained does, 0 one tooth at a
+// time (a commit per tooth); the time is per move of every tooth. The grids' refills show in the
+// next passes.
+void BM_SetDentinWeights(benchmark::State& state) {
+  const int teeth = static_cast<int>(state.range(0));
+  const bool batch = state.range(1) != 0;
+  const BenchScene& s = GetScene(teeth);
+  EmbreeScene* embree = s.tracer->mutable_embree();
+  int step = 0;
+  for (auto _ : state) {
+    const double w = 0.01 * (++step % 2);
+    std::vector<std::pair<int, Eigen::Vector3d>> moves;
+    for (int t = 0; t < teeth; ++t) {
+      moves.emplace_back(t, s.scene.teeth[t].dentin_weights + Eigen::Vector3d::Constant(w));
+    }
+    if (batch) {
+      embree->SetDentinWeights(moves);
+    } else {
+      for (const auto& [t, weights] : moves) embree->SetDentinWeights(t, weights);
+    }
+  }
+  for (int t = 0; t < teeth; ++t) embree->SetDentinWeights(t, s.scene.teeth[t].dentin_weights);
+}
+BENCHMARK(BM_SetDentinWeights)
+    ->Args({1, 1})
+    ->Args({14, 0})
+    ->Args({14, 1})
+    ->UseRealTime()
+    ->Unit(benchmark::kMillisecond);
 
 void PrintSummary() {
   std::printf(

@@ -190,7 +190,8 @@ EmbreeScene::EmbreeScene(const Scene& scene) {
       std::string error;
       CHECK(blend_shapes_[i].Init(tooth.dentin_mesh.positions, modes, &error))
           << "tooth " << tooth.name << ": " << error << " (the scene loader checks this)";
-      if (tooth.dentin_weights.squaredNorm() > 0) SetDentinWeights(i, tooth.dentin_weights);
+      // (Committed with the whole scene below.)
+      if (tooth.dentin_weights.squaredNorm() > 0) DeformDentin(i, tooth.dentin_weights);
     }
   }
   for (int i = 0; i < static_cast<int>(scene.gums.size()); ++i) {
@@ -293,9 +294,19 @@ int EmbreeScene::AddMesh(const TriangleMesh& mesh, GeometryInfo info) {
 }
 
 void EmbreeScene::SetDentinWeights(int tooth, const Eigen::Vector3d& weights) {
+  SetDentinWeights({{tooth, weights}});
+}
+
+void EmbreeScene::SetDentinWeights(const std::vector<std::pair<int, Eigen::Vector3d>>& moves) {
+  bool moved = false;
+  for (const auto& [tooth, weights] : moves) moved = DeformDentin(tooth, weights) || moved;
+  if (moved && scene_ != nullptr) rtcCommitScene(scene_);
+}
+
+bool EmbreeScene::DeformDentin(int tooth, const Eigen::Vector3d& weights) {
   Geometry& g = geometries_[tooth_dentin_geometry_[tooth]];
   const DentinBlendShape& shape = blend_shapes_[tooth];
-  if (shape.num_modes() == 0) return;
+  if (shape.num_modes() == 0) return false;
   shape.Deform(weights, &g.positions);
   for (size_t v = 0; v < g.positions.size(); ++v) {
     for (int k = 0; k < 3; ++k) {
@@ -304,7 +315,6 @@ void EmbreeScene::SetDentinWeights(int tooth, const Eigen::Vector3d& weights) {
   }
   rtcUpdateGeometryBuffer(g.handle, RTC_BUFFER_TYPE_VERTEX, 0);
   rtcCommitGeometry(g.handle);
-  if (scene_ != nullptr) rtcCommitScene(scene_);
   if (tooth < static_cast<int>(dentin_queries_.size()) && dentin_queries_[tooth].scene) {
     DentinQueryScene& q = dentin_queries_[tooth];
     q.nondegenerate = NoDegenerateTriangle(g);
@@ -314,6 +324,7 @@ void EmbreeScene::SetDentinWeights(int tooth, const Eigen::Vector3d& weights) {
     rtcCommitScene(q.scene);
     if (q.grid) ResetDentinCandidateGrid(tooth);
   }
+  return true;
 }
 
 void EmbreeScene::EnableDentinCandidateGrids(double radius, double cell) {

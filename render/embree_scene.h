@@ -11,6 +11,7 @@
 #include <cstdint>
 #include <memory>
 #include <string>
+#include <utility>
 #include <vector>
 
 #include "data/scene.h"
@@ -104,6 +105,10 @@ class EmbreeScene {
   // Deforms tooth `tooth`'s dentin to D(c) (paper eq. 5) and refits the BVH. Not thread-safe
   // with respect to queries.
   void SetDentinWeights(int tooth, const Eigen::Vector3d& weights);
+  // The same for several teeth (tooth, weights) with one commit of the scene: each commit
+  // rebuilds the whole scene's top level, so moving the jaw's 14 dentins one by one took 249 ms
+  // (render_bench BM_SetDentinWeights/14).
+  void SetDentinWeights(const std::vector<std::pair<int, Eigen::Vector3d>>& moves);
 
   int num_geometries() const { return static_cast<int>(geometries_.size()); }
   // The committed Embree scene, for benchmarks of Embree's raw ray rate.
@@ -131,6 +136,9 @@ class EmbreeScene {
   void SetVertexNormals(int geometry, std::vector<Eigen::Vector3d> normals);
 
  private:
+  // SetDentinWeights without the commit of the whole scene; false for a dentin without modes.
+  bool DeformDentin(int tooth, const Eigen::Vector3d& weights);
+
   struct Geometry {
     GeometryInfo info;
     const TriangleMesh* mesh;                     // topology and UVs

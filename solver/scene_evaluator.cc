@@ -5,6 +5,8 @@
 #include <algorithm>
 #include <cmath>
 #include <cstring>
+#include <utility>
+#include <vector>
 
 #include "model/parameter_transforms.h"
 #include "render/path_sampler.h"
@@ -82,11 +84,13 @@ void SceneEvaluator::SetUnconstrained(const double* u) {
   std::vector<Eigen::Vector3d> old_weights;
   for (const Tooth& t : scene_->teeth) old_weights.push_back(t.dentin_weights);
   UnpackParameters(x, layout_, scene_.get());
+  std::vector<std::pair<int, Eigen::Vector3d>> moves;  // one commit for all (EmbreeScene)
   for (size_t t = 0; t < scene_->teeth.size(); ++t) {
     if (scene_->teeth[t].dentin_weights != old_weights[t] || u_.empty()) {
-      tracer_->mutable_embree()->SetDentinWeights(t, scene_->teeth[t].dentin_weights);
+      moves.emplace_back(static_cast<int>(t), scene_->teeth[t].dentin_weights);
     }
   }
+  tracer_->mutable_embree()->SetDentinWeights(moves);
   u_ = std::move(new_u);
 }
 

@@ -125,5 +125,42 @@ TEST(IntersectAllTest, ReportsAnOverflowInsteadOfDroppingCrossings) {
   EXPECT_EQ(embree.IntersectAll(o, d, 20.0, 100.0, raw.data(), 7), 4);  // t_min starts it
 }
 
+// Several dentins moved with one commit of the scene (EmbreeScene::SetDentinWeights of a list,
+// what a fit's evaluation point does) are where moving them one by one puts them: the same chain
+// of crossings for every ray, and one that differs from the unmoved scene's (the move took
+// effect; a batch that forgot its commit would trace the old BVH).
+TEST(IntersectAllTest, MovingSeveralDentinsAtOnceIsMovingThemOneByOne) {
+  Scene scene = TwoTeeth();
+  EmbreeScene one_by_one(scene), at_once(scene), unmoved(scene);
+  const Eigen::Vector3d w0(0.8, -0.5, 0.3), w1(-0.6, 0.9, 0.2);
+  one_by_one.SetDentinWeights(0, w0);
+  one_by_one.SetDentinWeights(1, w1);
+  at_once.SetDentinWeights({{0, w0}, {1, w1}});
+  std::mt19937_64 rng(11);
+  std::uniform_real_distribution<double> u(-1.0, 1.0);
+  int differs_from_unmoved = 0, crossings = 0;
+  for (int i = 0; i < 2000; ++i) {
+    const Eigen::Vector3d o(8 * u(rng), 4 * u(rng), 4 * u(rng));
+    Eigen::Vector3d d(u(rng), u(rng), u(rng));
+    if (d.norm() < 1e-3) continue;
+    d.normalize();
+    const std::vector<Crossing> a = Chain(one_by_one, o, d, 1e3);
+    const std::vector<Crossing> b = Chain(at_once, o, d, 1e3);
+    const std::vector<Crossing> c = Chain(unmoved, o, d, 1e3);
+    ASSERT_EQ(a.size(), b.size()) << "ray " << i;
+    for (size_t k = 0; k < a.size(); ++k) {
+      EXPECT_EQ(std::tie(a[k].geometry, a[k].triangle, a[k].t),
+                std::tie(b[k].geometry, b[k].triangle, b[k].t))
+          << "ray " << i << ", crossing " << k;
+    }
+    crossings += static_cast<int>(a.size());
+    bool same = a.size() == c.size();
+    for (size_t k = 0; same && k < a.size(); ++k) same = a[k].t == c[k].t;
+    differs_from_unmoved += !same;
+  }
+  EXPECT_GT(crossings, 2000);
+  EXPECT_GT(differs_from_unmoved, 300);  // 438 of 2,000
+}
+
 }  // namespace
 }  // namespace ivory
