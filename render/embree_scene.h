@@ -106,8 +106,8 @@ class EmbreeScene {
   // with respect to queries.
   void SetDentinWeights(int tooth, const Eigen::Vector3d& weights);
   // The same for several teeth (tooth, weights) with one commit of the scene: each commit
-  // rebuilds the whole scene's top level, so moving the jaw's 14 dentins one by one took 249 ms
-  // (render_bench BM_SetDentinWeights/14).
+  // rebuilds the whole scene's top level, so moving the jaw's 14 dentins one by one takes 252 ms
+  // against 26.9 ms at once (render_bench BM_SetDentinWeights/14/0 and /14/1).
   void SetDentinWeights(const std::vector<std::pair<int, Eigen::Vector3d>>& moves);
 
   int num_geometries() const { return static_cast<int>(geometries_.size()); }
