@@ -117,6 +117,13 @@ double BlendWeightDerivative(double q, double s) {
   return l * (1 - l) / (s * (hi - lo));
 }
 
+bool BlendIsInert(const Tooth& tooth) {
+  const Medium& e = tooth.enamel;
+  const Medium& d = tooth.dentin;
+  return (e.albedo == d.albedo).all() && (e.phase.beta == d.phase.beta).all() &&
+         (e.phase.g1 == d.phase.g1).all() && (e.phase.g2 == d.phase.g2).all();
+}
+
 VolumePathTracer::VolumePathTracer(const Scene& scene)
     : scene_(scene), embree_(scene), resolver_(embree_) {
   // Every scattering vertex in a tooth queries its dentin at the blend's cut-off radius.
@@ -172,7 +179,8 @@ bool VolumePathTracer::NextHit(const Eigen::Vector3d& origin, const Eigen::Vecto
 }
 
 ScatteringVertex VolumePathTracer::MakeScatteringVertex(const Region& region,
-                                                        const Eigen::Vector3d& p) const {
+                                                        const Eigen::Vector3d& p,
+                                                        bool with_scores) const {
   ScatteringVertex v;
   v.position = p;
   v.region = region;
@@ -186,12 +194,23 @@ ScatteringVertex VolumePathTracer::MakeScatteringVertex(const Region& region,
   const Tooth& tooth = scene_.teeth[region.object];
   const double s = scene_.render.blend_scale;
   const bool in_enamel = region.kind == RegionKind::kEnamel;
+  const Medium& e = tooth.enamel;
+  const Medium& d = tooth.dentin;
+  // Enamel and dentin that share albedo and phase make the blend inert: l changes nothing
+  // the image sees, only how the gradient splits ∂/∂α and ∂/∂(β, g) between the two media. The
+  // image pass then skips the closest-point query, and both passes take the shared values
+  // unmixed, so that their images stay bit-identical.
+  if (BlendIsInert(tooth)) {
+    v.albedo = e.albedo;
+    v.phase = e.phase;
+    v.blend = in_enamel ? 1.0 : 0.0;
+    if (!with_scores) return v;
+  }
   v.near_dentin = embree_.ClosestDentinPoint(region.object, p, kBlendCutoff * s, &v.closest);
   v.q = (in_enamel ? 1.0 : -1.0) * (v.near_dentin ? v.closest.distance : kBlendCutoff * s);
   v.blend = BlendWeight(v.q, s);
+  if (BlendIsInert(tooth)) return v;
   const double l = v.blend;
-  const Medium& e = tooth.enamel;
-  const Medium& d = tooth.dentin;
   v.albedo = l * e.albedo + (1 - l) * d.albedo;
   v.phase.beta = l * e.phase.beta + (1 - l) * d.phase.beta;
   v.phase.g1 = l * e.phase.g1 + (1 - l) * d.phase.g1;
@@ -684,7 +703,7 @@ Rgb VolumePathTracer::TraceFrom(const Eigen::Vector3d& start_origin,
       if (t < t_surface) {
         const Rgb tr = (-sigma * t).exp();
         const double pdf = sigma_sample * std::exp(-sigma_sample * t);
-        const ScatteringVertex v = MakeScatteringVertex(region, origin + t * dir);
+        const ScatteringVertex v = MakeScatteringVertex(region, origin + t * dir, path != nullptr);
         weight *= v.albedo * sigma * tr / pdf;
         if (!fixed) pdf_ratio *= sigma * tr / pdf;
         ++volume_vertices;
@@ -722,7 +741,8 @@ Rgb VolumePathTracer::TraceFrom(const Eigen::Vector3d& start_origin,
       }
       if (light_mis) {
         const double t_eq = segment.Sample(u_equiangular);
-        const ScatteringVertex v = MakeScatteringVertex(region, origin + t_eq * dir);
+        const ScatteringVertex v =
+            MakeScatteringVertex(region, origin + t_eq * dir, nee != nullptr);
         const Eigen::Vector3d dl_dc = nee ? BlendWeightGradient(v) : Eigen::Vector3d::Zero();
         // Its score beyond the path's: the segment to t_eq, the vertex, then (as a vertex
         // connection's) the phase towards the light and the shadow segments; the MIS weights

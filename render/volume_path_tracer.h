@@ -40,6 +40,10 @@ struct ScatteringVertex {
 double BlendWeight(double q, double s);
 double BlendWeightDerivative(double q, double s);  // dl/dq
 
+// Whether the tooth's enamel and dentin share albedo and phase, so that the blend weight l
+// changes no vertex's optical state (only how the gradient splits between the two media).
+bool BlendIsInert(const Tooth& tooth);
+
 // Contributions of a path binned by the number k of volume scattering vertices before (and
 // including) the light connection. With every tooth medium at albedo 1, the image at a common
 // albedo α is Σ_k bin_k α^k exactly (each volume vertex scales the path by α): the grid search
@@ -128,7 +132,10 @@ class VolumePathTracer : public Renderer {
                           const ParameterLayout* layout = nullptr,
                           bool smooth_normals = false) const;
 
-  ScatteringVertex MakeScatteringVertex(const Region& region, const Eigen::Vector3d& p) const;
+  // The vertex's optical state at p in `region`. `with_scores`: the gradient pass, which needs
+  // the blend weight l and the closest dentin point even where the blend is inert.
+  ScatteringVertex MakeScatteringVertex(const Region& region, const Eigen::Vector3d& p,
+                                        bool with_scores) const;
 
   const EmbreeScene& embree() const { return embree_; }
   EmbreeScene* mutable_embree() { return &embree_; }

@@ -162,5 +162,53 @@ TEST(RenderSmokeTest, SomeTilesTraceTheirPixelsAsTheWholeImageDoes) {
   }
 }
 
+// Enamel and dentin with the same albedo and phase make the blend inert: the image pass skips
+// the closest-point query. Its image and the gradient pass's split of ∂/∂α and ∂/∂(β, g) between
+// the two media must be those of a blend that is not quite inert (the dentin albedo 1e-9 lower),
+// which takes every query: the same random numbers, so the same paths.
+TEST(RenderSmokeTest, AnInertBlendRendersAndDifferentiatesAsANearlyInertOne) {
+  Scene inert = SphereToothScene();
+  inert.cameras[0] = LookAtCamera("c", {0, 0, 60}, 24, 24, 120);
+  Tooth& tooth = inert.teeth[0];
+  tooth.dentin.albedo = tooth.enamel.albedo;
+  tooth.dentin.phase = tooth.enamel.phase;
+  tooth.dentin_modes = testing::StretchModes(tooth.dentin_mesh, 0.3);
+  ASSERT_TRUE(BlendIsInert(inert.teeth[0]));
+  Scene nearly = inert;
+  nearly.teeth[0].dentin.albedo *= 1 - 1e-9;
+  ASSERT_FALSE(BlendIsInert(nearly.teeth[0]));
+
+  const VolumePathTracer a(inert), b(nearly);
+  const ParameterLayout layout = LayoutOf(inert);
+  RenderOptions options;
+  options.threads = 2;
+  const std::vector<Rgb> image_a = a.RenderRadiance(0, 0, options);
+  const std::vector<Rgb> image_b = b.RenderRadiance(0, 0, options);
+  double peak = 0;
+  for (const Rgb& c : image_a) peak = std::max(peak, c.maxCoeff());
+  ASSERT_GT(peak, 0);
+  for (size_t p = 0; p < image_a.size(); ++p) {
+    EXPECT_LT((image_a[p] - image_b[p]).abs().maxCoeff(), 1e-7 * peak) << "pixel " << p;
+  }
+
+  std::vector<Rgb> adjoint(image_a.size());
+  for (size_t p = 0; p < adjoint.size(); ++p) adjoint[p] = image_a[p] - Rgb::Constant(0.05);
+  std::vector<double> grad_a(layout.size(), 0.0), grad_b(layout.size(), 0.0);
+  a.RenderGradient(0, 0, adjoint, layout, options, GradientPassOptions(), &grad_a);
+  b.RenderGradient(0, 0, adjoint, layout, options, GradientPassOptions(), &grad_b);
+  double norm = 0;
+  for (double g : grad_b) norm = std::max(norm, std::abs(g));
+  ASSERT_GT(norm, 0);
+  for (const bool dentin : {false, true}) {
+    for (const MediumParameter m : {MediumParameter::kAlbedo, MediumParameter::kG1}) {
+      const int i = layout.ToothMedium(0, dentin, m);
+      EXPECT_GT(std::abs(grad_b[i]), 1e-3 * norm) << layout.name(i) << " must be seen";
+    }
+  }
+  for (int i = 0; i < layout.size(); ++i) {
+    EXPECT_NEAR(grad_a[i], grad_b[i], 1e-6 * norm) << layout.name(i);
+  }
+}
+
 }  // namespace
 }  // namespace ivory
