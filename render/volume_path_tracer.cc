@@ -200,7 +200,8 @@ ScatteringVertex VolumePathTracer::MakeScatteringVertex(const Region& region,
   // the image sees, only how the gradient splits ∂/∂α and ∂/∂(β, g) between the two media. The
   // image pass then skips the closest-point query, and both passes take the shared values
   // unmixed, so that their images stay bit-identical.
-  if (BlendIsInert(tooth)) {
+  const bool inert = BlendIsInert(tooth);
+  if (inert) {
     v.albedo = e.albedo;
     v.phase = e.phase;
     v.blend = in_enamel ? 1.0 : 0.0;
@@ -209,7 +210,7 @@ ScatteringVertex VolumePathTracer::MakeScatteringVertex(const Region& region,
   v.near_dentin = embree_.ClosestDentinPoint(region.object, p, kBlendCutoff * s, &v.closest);
   v.q = (in_enamel ? 1.0 : -1.0) * (v.near_dentin ? v.closest.distance : kBlendCutoff * s);
   v.blend = BlendWeight(v.q, s);
-  if (BlendIsInert(tooth)) return v;
+  if (inert) return v;
   const double l = v.blend;
   v.albedo = l * e.albedo + (1 - l) * d.albedo;
   v.phase.beta = l * e.phase.beta + (1 - l) * d.phase.beta;
