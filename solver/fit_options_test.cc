@@ -51,5 +51,38 @@ TEST(FitOptionsTest, IsValidNamesEveryViolatedConditionOnItsOwnLine) {
   EXPECT_EQ(error, "schedule: no stage to run\nout_dir: empty");
 }
 
+// --staged: each stage adds groups to the previous one's, the phase (and the surface, gums and
+// cavity) only in the last; stages that free nothing new are dropped. Before stop 25 the first
+// stage, "enamel only", also freed the phase, gums and cavity albedo of --fit.
+TEST(FitScheduleTest, PaperScheduleAddsThePhaseAndTheRestOnlyInTheLastStage) {
+  FitGroups all;
+  std::string error;
+  ASSERT_TRUE(FitGroups::Parse("enamel,dentin,shape,surface,phase", &all, &error)) << error;
+  std::vector<FitStage> stages = PaperSchedule(all, 10);
+  ASSERT_EQ(stages.size(), 3u);
+  EXPECT_EQ(stages[0].groups.ToString(), "enamel");
+  EXPECT_EQ(stages[1].groups.ToString(), "enamel,dentin,shape");
+  EXPECT_EQ(stages[2].groups.ToString(), "enamel,dentin,shape,surface,phase");
+  EXPECT_EQ(stages[0].iterations, 4);
+  EXPECT_EQ(stages[1].iterations, 3);
+  EXPECT_EQ(stages[2].iterations, 3);
+
+  // Without the rest, the last stage would repeat the second: two stages.
+  stages = PaperSchedule(FitGroups(), 9);
+  ASSERT_EQ(stages.size(), 2u);
+  EXPECT_EQ(stages[0].groups.ToString(), "enamel");
+  EXPECT_EQ(stages[1].groups.ToString(), "enamel,dentin,shape");
+  EXPECT_EQ(stages[0].iterations + stages[1].iterations, 9);
+
+  // No enamel: no empty first stage.
+  FitGroups dentin;
+  ASSERT_TRUE(FitGroups::Parse("dentin,phase", &dentin, &error)) << error;
+  stages = PaperSchedule(dentin, 6);
+  ASSERT_EQ(stages.size(), 2u);
+  EXPECT_EQ(stages[0].groups.ToString(), "dentin");
+  EXPECT_EQ(stages[1].groups.ToString(), "dentin,phase");
+  EXPECT_EQ(stages[0].iterations, 3);
+}
+
 }  // namespace
 }  // namespace ivory

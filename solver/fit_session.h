@@ -18,17 +18,13 @@
 #include "solver/checkpoint.h"
 #include "solver/convergence_log.h"
 #include "solver/divergence_monitor.h"
+#include "solver/fit_schedule.h"
 #include "solver/gauss_newton_minimizer.h"
 #include "solver/photo_problem.h"
 #include "solver/physical_step_limits.h"
 #include "solver/scene_evaluator.h"
 
 namespace ivory {
-
-struct FitStage {
-  FitGroups groups;
-  int iterations = 0;
-};
 
 // The minimisers a session can run. Names (--optimizer, solver_state.json): gauss_newton,
 // adam, lbfgs, ncg, bfgs.

@@ -82,7 +82,7 @@ DEFINE_string(fit, "enamel,dentin,shape",
               "phase (beta, g1, g2 of the fitted media; without it they stay at the scene's).");
 DEFINE_bool(staged, false,
             "Paper Fig. 9 schedule: enamel only, then + dentin and shape, then + the rest of "
-            "--fit; --iterations split evenly.");
+            "--fit (surface, gums, diffuse, phase); --iterations split evenly.");
 DEFINE_double(learning_rate, 0.05, "Adam step size in the unconstrained variables.");
 DEFINE_double(lr_decay, ivory::AdamOptions().decay,
               "Adam learning-rate decay per iteration (1: constant).");
@@ -201,19 +201,6 @@ bool ParseHoldout(const Scene& scene, const std::string& spec, std::vector<bool>
     }
   }
   return true;
-}
-
-std::vector<FitStage> MakeSchedule(const FitGroups& groups) {
-  if (!FLAGS_staged) return {{groups, FLAGS_iterations}};
-  FitGroups enamel = groups;
-  enamel.dentin = enamel.shape = enamel.surface = false;
-  FitGroups dentin = groups;
-  dentin.surface = false;
-  std::vector<FitStage> stages = {{enamel, 0}, {dentin, 0}, {groups, 0}};
-  const int n = static_cast<int>(stages.size());
-  for (int i = 0; i < n; ++i)
-    stages[i].iterations = FLAGS_iterations / n + (i < FLAGS_iterations % n);
-  return stages;
 }
 
 int DumpGradient(SceneEvaluator* evaluator, const Scene& scene) {
@@ -479,7 +466,8 @@ int Main() {
 
   FitOptions fopts;
   fopts.optimizer = optimizer;
-  fopts.schedule = MakeSchedule(groups);
+  fopts.schedule = FLAGS_staged ? PaperSchedule(groups, FLAGS_iterations)
+                                : std::vector<FitStage>{{groups, FLAGS_iterations}};
   fopts.adam.learning_rate = FLAGS_learning_rate;
   fopts.adam.decay = FLAGS_lr_decay;
   fopts.adam.average_tail = FLAGS_average_tail;
