@@ -15,10 +15,11 @@ struct FitStage {
 
 // The paper's Fig. 9 progression (`ivory_solve --staged`): the enamel alone, then with the
 // dentin and its shape, then every group of `groups` (the surface, gums, cavity albedo and the
-// phase functions join only there: with a small rig the phase trades against σt and albedo along
-// the similarity relation, so it is fitted once they are near). Each stage is the previous one's
-// groups plus its own, limited to `groups`; a stage that would free nothing new is dropped, and
-// `iterations` is split evenly over the stages left (the first ones take the remainder).
+// phase functions join only there: the phase trades against σt and albedo along the similarity
+// relation, so it is freed once they are near; bench/RESULTS.md run 7 measures what that buys,
+// case by case). Each stage is the previous one's groups plus its own, limited to `groups`; a
+// stage that would free nothing new is dropped, and `iterations` is split evenly over the stages
+// left (the first ones take the remainder).
 std::vector<FitStage> PaperSchedule(const FitGroups& groups, int iterations);
 
 }  // namespace ivory
