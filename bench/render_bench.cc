@@ -5,14 +5,17 @@
 //   BM_EmbreeRaw/TEETH/THREADS   raw rtcIntersect1 rate ("rays/s")
 //   BM_ImagePass/TEETH/THREADS   RenderRadiance of camera "center", light 0 ("Mpaths/s",
 //                                "Mrays/s", "fraction_of_embree")
+//   BM_ReplayedRays/TEETH        the image pass's own rays replayed with bare Embree ("ceiling")
 //   BM_DentinPointQuery/TEETH    the blend's closest-point query to the dentin ("queries/s")
 //   BM_SetDentinWeights/TEETH/BATCH  moving every tooth's dentin, as a fit's evaluation point does
 // TEETH is 1 (single incisor + backdrop) or 14 (upper jaw + gums + cavity); THREADS is 1 and
 // every core. A summary table follows the benchmark output.
 #include <benchmark/benchmark.h>
 
+#include <algorithm>
 #include <chrono>
 #include <cstdio>
+#include <map>
 #include <random>
 #include <utility>
 #include <vector>
@@ -47,6 +50,79 @@ void BM_ImagePass(benchmark::State& state) {
   RunImagePass(state, static_cast<int>(state.range(0)), static_cast<int>(state.range(1)));
 }
 BENCHMARK(BM_ImagePass)->Apply(SceneThreadArgs)->UseRealTime()->Unit(benchmark::kMillisecond);
+
+// The image pass's own Embree queries replayed with nothing between them: what Embree spends on
+// exactly the rays the pass asks for (Intersect without its refinement, IntersectAll with its
+// hit-collecting filter), one thread, by CPU time. Its rate over the raw rate is the most that
+// BM_ImagePass's fraction_of_embree could reach if the tracer's own work (the dentin queries,
+// refinement, shading, sampling, scores) cost nothing: the pass's rays start inside nested
+// closed meshes and its shadow rays collect every crossing, which raw rays from outside do not.
+struct ReplayRecord {
+  double replay_rays_per_cpu_s, image_rays_per_cpu_s, raw_rays_per_cpu_s;
+};
+std::map<int, std::vector<ReplayRecord>>& ReplayRecords() {
+  static std::map<int, std::vector<ReplayRecord>> records;
+  return records;
+}
+
+void BM_ReplayedRays(benchmark::State& state) {
+  const int teeth = static_cast<int>(state.range(0));
+  const BenchScene& s = GetScene(teeth);
+  EmbreeScene* embree = s.tracer->mutable_embree();
+  const RenderOptions options = BenchOptions(1);
+  // The pass once with the log, then unlogged for its own rate in this invocation.
+  EmbreeScene::RayLog log;
+  embree->set_ray_log(&log);
+  RenderStats logged;
+  s.tracer->RenderRadiance(0, 0, options, &logged);
+  embree->set_ray_log(nullptr);
+  if (log.rays.size() != logged.rays) {
+    state.SkipWithError("RenderStats::rays does not count the pass's Embree queries");
+    return;
+  }
+  PassTotals image;
+  while (image.cpu_seconds < 0.3) {
+    const double cpu_start = ProcessCpuSeconds();
+    RenderStats stats;
+    benchmark::DoNotOptimize(s.tracer->RenderRadiance(0, 0, options, &stats).data());
+    image.cpu_seconds += ProcessCpuSeconds() - cpu_start;
+    image.Add(stats);
+  }
+  TraceRawBatch(teeth, 1);
+  RawBatch raw = MeasureEmbreeRaw(teeth, 1, 0.1);
+  std::vector<EmbreeScene::RawHit> hits(1);
+  for (const EmbreeScene::LoggedRay& r : log.rays) {
+    hits.resize(std::max<size_t>(hits.size(), r.capacity));
+  }
+  uint64_t replayed = 0, found = 0;
+  double cpu_seconds = 0;
+  for (auto _ : state) {
+    const double cpu_start = ProcessCpuSeconds();
+    for (const EmbreeScene::LoggedRay& r : log.rays) {
+      if (r.capacity == 0) {
+        EmbreeScene::RawHit hit;
+        found += embree->IntersectUnrefined(r.origin, r.dir, r.t_min, r.t_max, &hit);
+      } else {
+        found += embree->IntersectAll(r.origin, r.dir, r.t_min, r.t_max, hits.data(), r.capacity);
+      }
+    }
+    cpu_seconds += ProcessCpuSeconds() - cpu_start;
+    replayed += log.rays.size();
+  }
+  benchmark::DoNotOptimize(found);
+  raw.Merge(MeasureEmbreeRaw(teeth, 1, 0.1));
+  const ReplayRecord record{replayed / cpu_seconds, image.rays / image.cpu_seconds,
+                            raw.RaysPerCpuSecond()};
+  ReplayRecords()[teeth].push_back(record);
+  state.counters["replay_Mrays/cpu_s"] = record.replay_rays_per_cpu_s * 1e-6;
+  state.counters["image_Mrays/cpu_s"] = record.image_rays_per_cpu_s * 1e-6;
+  state.counters["embree_Mrays/cpu_s"] = record.raw_rays_per_cpu_s * 1e-6;
+  state.counters["ceiling"] = record.replay_rays_per_cpu_s / record.raw_rays_per_cpu_s;
+  state.counters["image_share_in_embree"] =
+      record.image_rays_per_cpu_s / record.replay_rays_per_cpu_s;
+  state.counters["rays/pass"] = static_cast<double>(log.rays.size());
+}
+BENCHMARK(BM_ReplayedRays)->Arg(1)->Arg(14)->UseRealTime()->Unit(benchmark::kMillisecond);
 
 // Wall-clock scaling with threads where a user sees it: one 128x96 photo of the incisor.
 void BM_CaptureImagePass(benchmark::State& state) {
@@ -159,6 +235,29 @@ void PrintSummary() {
         r.MedianOf([](const PassTotals& p, const RawBatch& e) {
           return p.MraysPerCpuSecond() * 1e6 / e.RaysPerCpuSecond();
         }));
+  }
+  // The ceiling of the ratio: the pass's own rays replayed (BM_ReplayedRays), and what the
+  // tracer's work per ray beside Embree's may cost for the pass to reach 0.6 of the raw rate.
+  if (!ReplayRecords().empty()) {
+    std::printf(
+        "\nThe image pass's own rays replayed with bare Embree (BM_ReplayedRays, one thread, CPU "
+        "time; medians over n invocations)\n%-6s %3s %14s %14s %14s %8s %8s %13s %13s %15s\n",
+        "teeth", "n", "embree_Mrays/s", "replay_Mrays/s", "image_Mrays/s", "ceiling", "ratio",
+        "replay_ns/ray", "tracer_ns/ray", "budget_ns@0.6");
+    for (const auto& [teeth, records] : ReplayRecords()) {
+      const auto median = [&](auto f) {
+        std::vector<double> v;
+        for (const ReplayRecord& r : records) v.push_back(f(r));
+        return Median(v);
+      };
+      const double raw = median([](const ReplayRecord& r) { return r.raw_rays_per_cpu_s; });
+      const double replay = median([](const ReplayRecord& r) { return r.replay_rays_per_cpu_s; });
+      const double image = median([](const ReplayRecord& r) { return r.image_rays_per_cpu_s; });
+      std::printf("%-6d %3zu %14.3f %14.3f %14.3f %8.3f %8.3f %13.1f %13.1f %15.1f\n", teeth,
+                  records.size(), raw * 1e-6, replay * 1e-6, image * 1e-6, replay / raw,
+                  image / raw, 1e9 / replay, 1e9 / image - 1e9 / replay,
+                  1e9 / (0.6 * raw) - 1e9 / replay);
+    }
   }
   // Thread scaling of the 128x96 incisor photo against one thread, and Embree's own scaling on
   // the same scene measured in the same invocations (the machine's ceiling).

@@ -357,18 +357,33 @@ void EmbreeScene::ResetDentinCandidateGrid(int tooth) {
 
 bool EmbreeScene::Intersect(const Eigen::Vector3d& origin, const Eigen::Vector3d& dir, double t_min,
                             double t_max, SurfaceHit* hit) const {
+  if (ray_log_) LogRay(origin, dir, t_min, t_max, 0);
+  RawHit raw;
+  if (!IntersectUnrefined(origin, dir, t_min, t_max, &raw)) return false;
+  RefineHit(origin, dir, raw, hit);
+  return true;
+}
+
+bool EmbreeScene::IntersectUnrefined(const Eigen::Vector3d& origin, const Eigen::Vector3d& dir,
+                                     double t_min, double t_max, RawHit* raw) const {
   RTCIntersectContext context;
   rtcInitIntersectContext(&context);
   RTCRayHit rh = MakeRayHit(origin, dir, t_min, t_max);
   rtcIntersect1(scene_, &context, &rh);
   if (rh.hit.geomID == RTC_INVALID_GEOMETRY_ID) return false;
-  RefineHit(origin, dir, RawHit{rh.ray.tfar, rh.hit.geomID, rh.hit.primID, rh.hit.u, rh.hit.v},
-            hit);
+  *raw = RawHit{rh.ray.tfar, rh.hit.geomID, rh.hit.primID, rh.hit.u, rh.hit.v};
   return true;
+}
+
+void EmbreeScene::LogRay(const Eigen::Vector3d& origin, const Eigen::Vector3d& dir, double t_min,
+                         double t_max, int capacity) const {
+  std::lock_guard<std::mutex> lock(ray_log_->mutex);
+  ray_log_->rays.push_back(LoggedRay{origin, dir, t_min, t_max, capacity});
 }
 
 int EmbreeScene::IntersectAll(const Eigen::Vector3d& origin, const Eigen::Vector3d& dir,
                               double t_min, double t_max, RawHit* hits, int capacity) const {
+  if (ray_log_) LogRay(origin, dir, t_min, t_max, capacity);
   AllHitsContext context;
   rtcInitIntersectContext(&context.base);
   context.base.filter = CollectEveryHit;

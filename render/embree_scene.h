@@ -10,6 +10,7 @@
 #include <Eigen/Core>
 #include <cstdint>
 #include <memory>
+#include <mutex>
 #include <string>
 #include <utility>
 #include <vector>
@@ -87,6 +88,24 @@ class EmbreeScene {
   // The hit of Intersect for `raw` on the ray origin + t dir: refined in double precision.
   void RefineHit(const Eigen::Vector3d& origin, const Eigen::Vector3d& dir, const RawHit& raw,
                  SurfaceHit* hit) const;
+  // Intersect's traversal without its refinement: the float hit as Embree reports it.
+  bool IntersectUnrefined(const Eigen::Vector3d& origin, const Eigen::Vector3d& dir, double t_min,
+                          double t_max, RawHit* raw) const;
+
+  // What a pass asks of Embree, for bench/render_bench's replay of it: the pass's own rays
+  // without the tracer's work between them, whose rate bounds the pass's ratio to Embree's raw
+  // rate. While a log is set, every Intersect and IntersectAll appends its ray (under the log's
+  // mutex, so from any thread, in the threads' interleaving; for benchmarks only).
+  struct LoggedRay {
+    Eigen::Vector3d origin, dir;
+    double t_min = 0, t_max = 0;
+    int capacity = 0;  // IntersectAll's; 0 for Intersect
+  };
+  struct RayLog {
+    std::mutex mutex;
+    std::vector<LoggedRay> rays;
+  };
+  void set_ray_log(RayLog* log) { ray_log_ = log; }
 
   // Closest point of tooth `tooth`'s dentin surface to p within `radius`. Thread-safe.
   // With `counts`, adds what the query did to it.
@@ -178,6 +197,8 @@ class EmbreeScene {
   static void ComputeTriangleBounds(const Geometry& g, std::vector<TriangleDistanceBound>* bounds);
   static bool NoDegenerateTriangle(const Geometry& g);
   void BuildDentinQueryScene(int tooth);
+  void LogRay(const Eigen::Vector3d& origin, const Eigen::Vector3d& dir, double t_min, double t_max,
+              int capacity) const;
 
   RTCDevice device_ = nullptr;
   RTCScene scene_ = nullptr;
@@ -186,6 +207,7 @@ class EmbreeScene {
   std::vector<int> tooth_enamel_geometry_;
   std::vector<int> tooth_dentin_geometry_;
   std::vector<DentinBlendShape> blend_shapes_;
+  RayLog* ray_log_ = nullptr;
 };
 
 }  // namespace ivory

@@ -210,5 +210,46 @@ TEST(RenderSmokeTest, AnInertBlendRendersAndDifferentiatesAsANearlyInertOne) {
   }
 }
 
+// bench/render_bench's BM_ReplayedRays replays a pass's ray log with IntersectUnrefined and
+// IntersectAll: the log must hold exactly the Embree queries that RenderStats::rays counts (the
+// ratio to Embree's rate divides by that count), of both kinds, and Intersect must be its
+// unrefined traversal refined, bit for bit.
+TEST(RenderSmokeTest, RayLogHoldsTheQueriesThatRenderStatsCounts) {
+  const Scene scene = SphereToothScene();
+  VolumePathTracer tracer(scene);
+  EmbreeScene::RayLog log;
+  tracer.mutable_embree()->set_ray_log(&log);
+  RenderOptions options;
+  options.threads = 2;
+  options.spp = 2;
+  RenderStats stats;
+  tracer.RenderRadiance(0, 0, options, &stats);
+  tracer.mutable_embree()->set_ray_log(nullptr);
+  ASSERT_GT(stats.rays, 0u);
+  EXPECT_EQ(log.rays.size(), stats.rays);
+  int nearest = 0, gathering = 0;
+  for (const EmbreeScene::LoggedRay& r : log.rays) (r.capacity == 0 ? nearest : gathering)++;
+  EXPECT_GT(nearest, 0);
+  EXPECT_GT(gathering, 0);
+  int compared = 0;
+  for (const EmbreeScene::LoggedRay& r : log.rays) {
+    if (r.capacity != 0 || compared == 500) continue;
+    SurfaceHit hit, refined;
+    EmbreeScene::RawHit raw;
+    const bool found = tracer.embree().Intersect(r.origin, r.dir, r.t_min, r.t_max, &hit);
+    ASSERT_EQ(tracer.embree().IntersectUnrefined(r.origin, r.dir, r.t_min, r.t_max, &raw), found);
+    if (!found) continue;
+    ++compared;
+    tracer.embree().RefineHit(r.origin, r.dir, raw, &refined);
+    EXPECT_EQ(refined.t, hit.t);
+    EXPECT_EQ(refined.triangle, hit.triangle);
+    EXPECT_EQ(refined.geometry, hit.geometry);
+  }
+  EXPECT_GT(compared, 0);
+  const size_t logged = log.rays.size();
+  tracer.RenderRadiance(0, 0, options, &stats);  // no log set: nothing is added
+  EXPECT_EQ(log.rays.size(), logged);
+}
+
 }  // namespace
 }  // namespace ivory
