@@ -14,6 +14,8 @@ namespace ivory {
 
 // The segment x(t) = origin + t dir, t in [0, t_max], seen from the light: the light's foot
 // point on the ray at t = delta, at distance h from it, and the angle that [0, t_max] spans.
+// t_max must be finite (the tracer connects only segments that end at a surface): the span's
+// cross and dot products would be infinite.
 class EquiangularSegment {
  public:
   EquiangularSegment() = default;  // empty: not Valid()
