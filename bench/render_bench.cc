@@ -90,25 +90,40 @@ void BM_ReplayedRays(benchmark::State& state) {
   }
   TraceRawBatch(teeth, 1);
   RawBatch raw = MeasureEmbreeRaw(teeth, 1, 0.1);
-  std::vector<EmbreeScene::RawHit> hits(1);
+  // The two kinds apart: nearest hits (camera rays, flights to the next surface) and the shadow
+  // segments' gathering queries, each timed on its own.
+  std::vector<EmbreeScene::LoggedRay> nearest, gathering;
+  int capacity = 1;
   for (const EmbreeScene::LoggedRay& r : log.rays) {
-    hits.resize(std::max<size_t>(hits.size(), r.capacity));
+    (r.capacity == 0 ? nearest : gathering).push_back(r);
+    capacity = std::max(capacity, r.capacity);
   }
-  uint64_t replayed = 0, found = 0;
-  double cpu_seconds = 0;
+  std::vector<EmbreeScene::RawHit> hits(capacity);
+  uint64_t replayed = 0, found = 0, crossings = 0;
+  double cpu_seconds = 0, nearest_seconds = 0, gathering_seconds = 0;
   for (auto _ : state) {
     const double cpu_start = ProcessCpuSeconds();
-    for (const EmbreeScene::LoggedRay& r : log.rays) {
-      if (r.capacity == 0) {
-        EmbreeScene::RawHit hit;
-        found += embree->IntersectUnrefined(r.origin, r.dir, r.t_min, r.t_max, &hit);
-      } else {
-        found += embree->IntersectAll(r.origin, r.dir, r.t_min, r.t_max, hits.data(), r.capacity);
-      }
+    for (const EmbreeScene::LoggedRay& r : nearest) {
+      EmbreeScene::RawHit hit;
+      found += embree->IntersectUnrefined(r.origin, r.dir, r.t_min, r.t_max, &hit);
     }
-    cpu_seconds += ProcessCpuSeconds() - cpu_start;
+    const double cpu_middle = ProcessCpuSeconds();
+    for (const EmbreeScene::LoggedRay& r : gathering) {
+      const int n =
+          embree->IntersectAll(r.origin, r.dir, r.t_min, r.t_max, hits.data(), r.capacity);
+      crossings += n < 0 ? r.capacity : n;
+    }
+    const double cpu_end = ProcessCpuSeconds();
+    nearest_seconds += cpu_middle - cpu_start;
+    gathering_seconds += cpu_end - cpu_middle;
+    cpu_seconds += cpu_end - cpu_start;
     replayed += log.rays.size();
   }
+  const double passes = static_cast<double>(replayed) / log.rays.size();
+  state.counters["nearest_Mrays/cpu_s"] = nearest.size() * passes / nearest_seconds * 1e-6;
+  state.counters["gathering_Mrays/cpu_s"] = gathering.size() * passes / gathering_seconds * 1e-6;
+  state.counters["gathering_share"] = static_cast<double>(gathering.size()) / log.rays.size();
+  state.counters["crossings/gathering"] = crossings / (gathering.size() * passes);
   benchmark::DoNotOptimize(found);
   raw.Merge(MeasureEmbreeRaw(teeth, 1, 0.1));
   const ReplayRecord record{replayed / cpu_seconds, image.rays / image.cpu_seconds,
